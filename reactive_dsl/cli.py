@@ -1,0 +1,212 @@
+"""The ``rtask`` command line: one function per command on one typer ``app``.
+
+Exit codes (DESIGN.md): 0 ok; 1 the task ran and failed, lint found errors, or ``fmt --check``
+found a file to reformat; 2 bad input (syntax, type, usage, unreadable file).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.text import Text
+
+from reactive_dsl import __version__
+from reactive_dsl.language import Diagnostic, Program, Span, check, format_program, has_errors
+from reactive_dsl.lint import lint as run_lint
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+#: Name shown for a program read from standard input.
+STDIN_NAME = "<stdin>"
+
+app = typer.Typer(
+    name="rtask",
+    help="Check, lint, format and run one-instruction robot task programs.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+stdout = Console(highlight=False, soft_wrap=True)
+stderr = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+class OutputFormat(StrEnum):
+    """How diagnostics are printed."""
+
+    text = "text"
+    json = "json"
+
+
+FilesArg = Annotated[list[str], typer.Argument(help="Program files; `-` reads standard input.")]
+FormatOpt = Annotated[
+    OutputFormat, typer.Option("--format", "-f", help="Diagnostics as text or JSON.")
+]
+
+
+@dataclass
+class Source:
+    """A program text read from a file or stdin, or the diagnostic saying why it could not be."""
+
+    name: str
+    text: str = ""
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+    @property
+    def readable(self) -> bool:
+        """True when ``text`` holds the decoded program."""
+        return not self.diagnostics
+
+
+def read_source(file: str) -> Source:
+    """Read ``file`` (``-`` for stdin) as UTF-8; unreadable or undecodable input -> E112/E111."""
+    name = STDIN_NAME if file == "-" else file
+    try:
+        data = sys.stdin.buffer.read() if file == "-" else Path(file).read_bytes()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        return Source(
+            name,
+            "",
+            [Diagnostic.make("E112", f"cannot read `{file}`: {reason}", Span.at_offset("", 0))],
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        prefix = data[: exc.start].decode("utf-8", errors="replace")
+        text = prefix + "\n"
+        return Source(
+            name,
+            text,
+            [
+                Diagnostic.make(
+                    "E111",
+                    f"byte 0x{data[exc.start]:02x} at offset {exc.start} is not valid UTF-8",
+                    Span.at_offset(text, len(prefix), len(prefix) + 1),
+                    "save the file as UTF-8 text",
+                )
+            ],
+        )
+    return Source(name, text.removeprefix("\ufeff"))
+
+
+def print_diagnostics(results: list[tuple[Source, list[Diagnostic]]], fmt: OutputFormat) -> None:
+    """Print every file's diagnostics as text (with source excerpts) or as one JSON object."""
+    if fmt is OutputFormat.json:
+        items = [
+            {**d.to_dict(), "file": src.name} for src, diagnostics in results for d in diagnostics
+        ]
+        sys.stdout.write(json.dumps({"diagnostics": items}, indent=2) + "\n")
+        return
+    errors = warnings = 0
+    for src, diagnostics in results:
+        for d in diagnostics:
+            errors += d.is_error
+            warnings += not d.is_error
+            header, _, rest = d.render(src.text, src.name).partition("\n")
+            style = "bold red" if d.is_error else "bold yellow"
+            stdout.print(Text(header, style=style))
+            if rest:
+                stdout.print(Text(rest))
+        if not diagnostics:
+            stdout.print(Text(f"{src.name}: ok", style="green"))
+    if errors or warnings:
+        stdout.print(Text(f"{errors} error(s), {warnings} warning(s)"))
+
+
+def _check_one(src: Source) -> tuple[Program | None, list[Diagnostic]]:
+    if not src.readable:
+        return None, src.diagnostics
+    return check(src.text, src.name)
+
+
+def _version(value: bool) -> None:
+    if value:
+        stdout.print(f"rtask {__version__}")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+) -> None:
+    """Check, lint, format and run one-instruction robot task programs."""
+
+
+@app.command("check")
+def check_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
+    """Parse and type-check programs (exit 2 on any error)."""
+    results = [(src, _check_one(src)[1]) for src in map(read_source, files)]
+    print_diagnostics(results, fmt)
+    bad = any(has_errors(diags) for _, diags in results)
+    raise typer.Exit(EXIT_BAD_INPUT if bad else EXIT_OK)
+
+
+@app.command("lint")
+def lint_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
+    """Check programs, then run the robot-independent lint rules (exit 1 on lint errors)."""
+    results: list[tuple[Source, list[Diagnostic]]] = []
+    bad_input = failed = False
+    for src in map(read_source, files):
+        program, diagnostics = _check_one(src)
+        if program is None:
+            bad_input = True
+        else:
+            diagnostics = diagnostics + run_lint(program)
+            failed = failed or has_errors(diagnostics)
+        results.append((src, diagnostics))
+    print_diagnostics(results, fmt)
+    raise typer.Exit(EXIT_BAD_INPUT if bad_input else EXIT_FAILED if failed else EXIT_OK)
+
+
+@app.command("fmt")
+def fmt_cmd(
+    files: FilesArg,
+    check_only: Annotated[
+        bool, typer.Option("--check", help="Write nothing; exit 1 if a file would change.")
+    ] = False,
+) -> None:
+    """Rewrite programs in canonical form (in place; `-` prints the result to stdout)."""
+    bad: list[tuple[Source, list[Diagnostic]]] = []
+    changed = False
+    for file in files:
+        src = read_source(file)
+        program, diagnostics = _check_one(src)
+        if program is None:
+            bad.append((src, diagnostics))
+            continue
+        formatted = format_program(program)
+        changed = changed or formatted != src.text
+        if check_only:
+            if formatted != src.text:
+                stdout.print(f"would reformat {src.name}")
+        elif file == "-":
+            sys.stdout.write(formatted)
+        elif formatted != src.text:
+            Path(file).write_text(formatted, encoding="utf-8")
+            stdout.print(f"reformatted {src.name}")
+    if bad:
+        print_diagnostics(bad, OutputFormat.text)
+        raise typer.Exit(EXIT_BAD_INPUT)
+    raise typer.Exit(EXIT_FAILED if check_only and changed else EXIT_OK)
+
+
+def main() -> None:
+    """Entry point of the ``rtask`` script."""
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,77 @@
+"""``parse`` and ``check``: program text in, typed program (or diagnostics) out.
+
+The text is only ever tokenised and matched against the grammar; nothing in it is evaluated,
+imported or executed.
+"""
+
+from __future__ import annotations
+
+from lark.exceptions import UnexpectedInput
+
+from reactive_dsl.errors import ParseError, TypeCheckError
+from reactive_dsl.language.builder import Builder
+from reactive_dsl.language.diagnostics import Diagnostic
+from reactive_dsl.language.grammar import parser
+from reactive_dsl.language.model import Program
+from reactive_dsl.language.span import Span
+from reactive_dsl.language.syntax import translate
+
+#: Largest program text accepted, in characters. One instruction never comes close; the
+#: limit keeps every check well under 100 ms whatever the input.
+MAX_SOURCE_CHARS = 65_536
+#: At most this many diagnostics are reported for one program.
+MAX_DIAGNOSTICS = 50
+
+
+def check(text: str, path: str | None = None) -> tuple[Program | None, list[Diagnostic]]:
+    """Parse and type-check ``text``; never raises for bad input.
+
+    Args:
+        text: The program source.
+        path: Where it came from (kept on the program and shown in messages).
+
+    Returns:
+        ``(program, diagnostics)``: the program is None exactly when there is an error
+        diagnostic (codes ``E1xx`` syntax, ``E2xx`` types/units/values).
+    """
+    if len(text) > MAX_SOURCE_CHARS:
+        return None, [
+            Diagnostic.make(
+                "E110",
+                f"the program is {len(text)} characters long; the limit is {MAX_SOURCE_CHARS}",
+                Span.at_offset(text, MAX_SOURCE_CHARS),
+                "a program is one instruction; is this the right file?",
+            )
+        ]
+    try:
+        tree = parser().parse(text)
+    except UnexpectedInput as exc:
+        return None, [translate(text, exc)]
+    except RecursionError:  # pragma: no cover - the grammar does not nest
+        return None, [
+            Diagnostic.make("E101", "the program nests too deeply", Span.at_offset(text, 0))
+        ]
+    builder = Builder(text)
+    instruction = builder.instruction(tree.children[0])
+    diagnostics = builder.diagnostics[:MAX_DIAGNOSTICS]
+    if instruction is None:
+        return None, diagnostics
+    return Program(instruction=instruction, source=text, path=path), diagnostics
+
+
+def parse(text: str, path: str | None = None) -> Program:
+    """Parse and type-check ``text``.
+
+    Raises:
+        ParseError: Syntax errors (``E1xx``); ``.diagnostics`` lists them.
+        TypeCheckError: Type, unit or value errors (``E2xx``).
+    """
+    program, diagnostics = check(text, path)
+    if program is not None:
+        return program
+    first = diagnostics[0]
+    where = f"{path or '<input>'}:{first.span.line}:{first.span.column}"
+    message = f"{where}: {first.code}: {first.message}"
+    if any(d.code.startswith("E1") for d in diagnostics):
+        raise ParseError(message, diagnostics)
+    raise TypeCheckError(message, diagnostics)

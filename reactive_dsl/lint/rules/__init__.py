@@ -1,0 +1,1 @@
+"""One module per lint rule; each defines ``RULE``. Registered in ``reactive_dsl.lint.registry``."""
