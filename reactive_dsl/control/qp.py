@@ -56,13 +56,16 @@ _BACKEND_OPTIONS: dict[str, dict[str, Any]] = {
     "daqp": {},
 }
 
-#: Plugins that were tried and rejected, with the reason, for error messages and the benchmark.
+#: Plugins not offered, with the reason (shown in the unknown-backend error). Stage-1 answers of
+#: osqp, proxqp and highs matched DAQP to ~2e-7 in ``bench_qp.py --all``, but their relaxed and
+#: stage-2 behaviour is not validated yet.
 REJECTED_BACKENDS: dict[str, str] = {
     "hpipm": "wrong answers or segfaults through Function.buffer() on dense QPs",
-    "osqp": "inexact (first-order) answers and prints on every solve",
-    "proxqp": "wrong answers on the dense 7 × 43 case-study QP",
-    "qrqp": "wrong answers or failures on the case-study QP",
-    "ipqp": "wrong answers or failures on the case-study QP",
+    "osqp": "first-order method, prints unless silenced; relaxed/stage 2 not validated",
+    "proxqp": "relaxed/stage 2 not validated",
+    "highs": "relaxed/stage 2 not validated",
+    "qrqp": "reported failure on almost every case-study cycle",
+    "ipqp": "occasional failures, ~1e-7 answers",
 }
 
 #: Plugins never probed: loading them prints licence warnings on machines without them.
@@ -354,7 +357,7 @@ class TwoStageQP:
         avail = available_backends()
         for name in (backend, relaxed_backend):
             if name is not None and name not in avail:
-                rejected = f"; rejected as inexact: {', '.join(REJECTED_BACKENDS)}"
+                rejected = f"; not offered: {', '.join(REJECTED_BACKENDS)}"
                 raise SolverError(
                     f"unknown QP backend {name!r}; available: {', '.join(avail)}{rejected}"
                 )
