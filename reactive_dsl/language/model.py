@@ -92,7 +92,8 @@ class Compliant(_Node):
 
     kind: Literal["compliant"] = "compliant"
     mass_kg: _Positive = defaults.COMPLIANT_MASS_KG
-    damping_Ns_per_m: _Positive  # noqa: N815 (unit spelling fixed by the layer contract) = defaults.COMPLIANT_DAMPING_NS_PER_M
+    # The field name spells the unit N s/m as the layer contract fixes it.
+    damping_Ns_per_m: _Positive = defaults.COMPLIANT_DAMPING_NS_PER_M  # noqa: N815
 
 
 class Robust(_Node):
