@@ -78,6 +78,11 @@ def span_of(node: Tree | Token) -> Span:
     )
 
 
+def _a(dim: Dimension) -> str:
+    """The dimension's name with its article: "a length", "an acceleration"."""
+    return ("an " if dim.value[0] in "aeiou" else "a ") + dim.value
+
+
 def _dim_units(dim: Dimension) -> str:
     return ", ".join(f"`{u}`" for u in units_of(dim))
 
@@ -147,11 +152,11 @@ class Builder:
                 slot = next((p for p in spec if p.dimension is q.dimension), None)
                 if slot is None:
                     takes = " and ".join(
-                        f"a {p.dimension.value} ({_dim_units(p.dimension)})" for p in spec
+                        f"{_a(p.dimension)} ({_dim_units(p.dimension)})" for p in spec
                     )
                     self.error(
                         "E202",
-                        f"`{q.text}` is a {q.dimension.value}; `{keyword}` takes {takes}",
+                        f"`{q.text}` is {_a(q.dimension)}; `{keyword}` takes {takes}",
                         q.span,
                         f"write it in {_dim_units(spec[0].dimension)}" if len(spec) == 1 else None,
                     )
@@ -253,7 +258,7 @@ class Builder:
             if q.dimension not in (None, D.LENGTH):
                 self.error(
                     "E202",
-                    f"`{q.text}` is a {q.dimension.value}; a point coordinate is a length",
+                    f"`{q.text}` is {_a(q.dimension)}; a point coordinate is a length",
                     q.span,
                     f"write it in {_dim_units(D.LENGTH)}",
                 )
@@ -296,7 +301,7 @@ class Builder:
         if q.dimension not in (None, D.LENGTH) and q.value is not None:
             self.error(
                 "E202",
-                f"`{q.text}` is a {q.dimension.value}; a wall's position is a length",
+                f"`{q.text}` is {_a(q.dimension)}; a wall's position is a length",
                 q.span,
                 f"write it in {_dim_units(D.LENGTH)}",
             )

@@ -69,14 +69,15 @@ def closest(word: str, candidates: tuple[str, ...] | list[str]) -> str | None:
     return match[0] if match else None
 
 
-def _name_role(prev: Token | None, before: Token | None) -> str:
+def _name_role(prev: Token | None) -> str:
     if prev is None:
         return "a name"
     if prev.type in {"NUMBER", "STAR", "SLASH"}:
         return "a unit"
     if prev.type == "WALL":
         return "an axis (`x`, `y`, `z`)"
-    if prev.type == "FOR" or (prev.type == "COMMA" and before is not None):
+    # After a comma a name can only continue a `for` list (point coordinates are numbers).
+    if prev.type in ("FOR", "COMMA"):
         return "a frame name"
     if prev.type in _ACTION_TERMS:
         return "an object name"
@@ -94,7 +95,7 @@ def describe_expected(expected: set[str], prev: Token | None = None) -> str:
         if term not in names:
             continue
         if term == "NAME":
-            words.append(_name_role(prev, None))
+            words.append(_name_role(prev))
         elif term in _PUNCT:
             words.append(_PUNCT[term])
         else:
@@ -227,7 +228,9 @@ def _unexpected_token(text: str, exc: UnexpectedToken) -> Diagnostic:
             span,
             "write the action first, e.g. `reach orange`",
         )
-    if expected == _TARGET_TERMS or (expected and expected <= _TARGET_TERMS):
+    # Only right after the action is a lone NAME a target; after `wall`, `for` or a comma it
+    # is an axis or a frame, handled below.
+    if prev is not None and prev.type in _ACTION_TERMS and expected and expected <= _TARGET_TERMS:
         hint = None
         if tok.type in _MODIFIER_TERMS | {"FOR"}:
             hint = f"`{tok.value}` is a keyword; write the target first, e.g. `reach orange ...`"
@@ -265,11 +268,16 @@ def _unexpected_token(text: str, exc: UnexpectedToken) -> Diagnostic:
             if guess is not None:
                 hint = f"did you mean `{guess}`? (frames are separated by commas)"
         return Diagnostic.make("E104", f"unknown modifier {found}", span, hint)
+    hint = None
+    if "NAME" in expected and prev is not None and prev.type == "COMMA" and tok.value in MODIFIERS:
+        hint = f"remove the comma before `{tok.value}`: it ends the `for` list"
+    elif "NAME" in expected and tok.value in KEYWORDS:
+        hint = f"`{tok.value}` is a reserved word of the language and cannot be used as a name"
     return Diagnostic.make(
         "E101",
         f"unexpected {found}; expected {describe_expected(expected, prev)}",
         span,
-        None,
+        hint,
     )
 
 

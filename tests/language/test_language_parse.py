@@ -233,3 +233,32 @@ def test_models_are_frozen_and_validated() -> None:
     with pytest.raises(ValueError):
         Compliant(mass_kg=0.0)
     assert wall.span == Span(line=1, column=1, end_line=1, end_column=1, start=0, end=0)
+
+
+@pytest.mark.parametrize(
+    ("text", "code", "expected"),
+    [
+        ("reach orange wall 5 >= 0.2", "E101", "expected an axis (`x`, `y`, `z`)"),
+        ("reach orange wall >= 0.2", "E101", "expected an axis"),
+        ("reach orange wall y >= 0.2 for 5", "E101", "expected a frame name"),
+        ("reach orange wall y >= 0.2 for tcp,", "E102", "expected a frame name"),
+        ("reach 5", "E107", "expected a target"),
+    ],
+)
+def test_a_missing_name_is_named_by_its_role(text: str, code: str, expected: str) -> None:
+    d = only(text)
+    assert d.code == code
+    assert expected in d.message
+
+
+def test_keyword_in_a_for_list_gets_a_hint() -> None:
+    assert only("reach orange wall y >= 0.2 for tcp, wall y <= 1").hint == (
+        "remove the comma before `wall`: it ends the `for` list"
+    )
+    assert "reserved word" in (only("reach orange wall y >= 0.2 for object").hint or "")
+
+
+def test_dimension_messages_use_the_right_article() -> None:
+    assert only("reach orange timeout 5 deg").message.startswith("`5 deg` is an angle;")
+    assert "takes an image distance" in only("reach orange keep_visible 3 m/s^2").message
+    assert only("reach [1 s, 0, 0]").message.startswith("`1 s` is a time;")
