@@ -102,9 +102,9 @@ def read_source(file: str) -> Source:
 def print_diagnostics(results: list[tuple[Source, list[Diagnostic]]], fmt: OutputFormat) -> None:
     """Print every file's diagnostics as text (with source excerpts) or as one JSON object."""
     if fmt is OutputFormat.json:
-        items = [
-            {**d.to_dict(), "file": src.name} for src, diagnostics in results for d in diagnostics
-        ]
+        # Exactly the contract's keys (DESIGN.md): tools parse this; the file order is the
+        # order of the arguments.
+        items = [d.to_dict() for _, diagnostics in results for d in diagnostics]
         sys.stdout.write(json.dumps({"diagnostics": items}, indent=2) + "\n")
         return
     errors = warnings = 0
@@ -131,7 +131,7 @@ def _check_one(src: Source) -> tuple[Program | None, list[Diagnostic]]:
 
 def _version(value: bool) -> None:
     if value:
-        stdout.print(f"rtask {__version__}")
+        stdout.print(Text(f"rtask {__version__}"))
         raise typer.Exit(EXIT_OK)
 
 
@@ -180,7 +180,7 @@ def fmt_cmd(
 ) -> None:
     """Rewrite programs in canonical form (in place; `-` prints the result to stdout)."""
     bad: list[tuple[Source, list[Diagnostic]]] = []
-    changed = False
+    changed = unwritable = False
     for file in files:
         src = read_source(file)
         program, diagnostics = _check_one(src)
@@ -189,22 +189,34 @@ def fmt_cmd(
             continue
         formatted = format_program(program)
         changed = changed or formatted != src.text
+        # File names are printed as Text: a `[` in a name is not rich markup.
         if check_only:
             if formatted != src.text:
-                stdout.print(f"would reformat {src.name}")
+                stdout.print(Text(f"would reformat {src.name}"))
         elif file == "-":
             sys.stdout.write(formatted)
         elif formatted != src.text:
-            Path(file).write_text(formatted, encoding="utf-8")
-            stdout.print(f"reformatted {src.name}")
+            try:
+                Path(file).write_text(formatted, encoding="utf-8")
+            except OSError as exc:
+                stderr.print(Text(f"cannot write `{file}`: {exc.strerror or type(exc).__name__}"))
+                unwritable = True
+                continue
+            stdout.print(Text(f"reformatted {src.name}"))
     if bad:
         print_diagnostics(bad, OutputFormat.text)
+    if bad or unwritable:
         raise typer.Exit(EXIT_BAD_INPUT)
     raise typer.Exit(EXIT_FAILED if check_only and changed else EXIT_OK)
 
 
 def main() -> None:
     """Entry point of the ``rtask`` script."""
+    # Program text may hold any character; a terminal that cannot show one gets an escape,
+    # not a traceback.
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     app()
 
 
