@@ -146,19 +146,56 @@
     <joint joint1="finger_left" joint2="finger_right" solref="0.005 1"/>
   </equality>
 
-  <!-- Axis servos: force = ctrl - Kp q - Kd dq with ctrl = tau_ff + Kp q_ref + Kd dq_ref, so the
-       whole servo law is saturated at ctrlrange = +-tau_max (datasheet) by forcerange. The Sim
-       rewrites biasprm with its gains; these are the defaults (libfranka joint impedance
-       example: 600 600 600 600 250 150 50 N m/rad, 50 50 50 50 30 25 15 N m s/rad). -->
+  <!-- Axis servos: force = ctrl - Kp q - Kd dq (biastype affine) with ctrl = tau_ff + Kp q_ref
+       + Kd dq_ref, so the whole servo law is saturated at forcerange = +-tau_max (datasheet).
+       The Sim reads its gains from biasprm (and rewrites them if given others); these are the
+       defaults (libfranka joint impedance example: 600 600 600 600 250 150 50 N m/rad,
+       50 50 50 50 30 25 15 N m s/rad). -->
   <actuator>
-    <general name="joint1" joint="joint1" gainprm="1" biasprm="0 -600 -50" forcerange="-87 87"/>
-    <general name="joint2" joint="joint2" gainprm="1" biasprm="0 -600 -50" forcerange="-87 87"/>
-    <general name="joint3" joint="joint3" gainprm="1" biasprm="0 -600 -50" forcerange="-87 87"/>
-    <general name="joint4" joint="joint4" gainprm="1" biasprm="0 -600 -50" forcerange="-87 87"/>
-    <general name="joint5" joint="joint5" gainprm="1" biasprm="0 -250 -30" forcerange="-12 12"/>
-    <general name="joint6" joint="joint6" gainprm="1" biasprm="0 -150 -25" forcerange="-12 12"/>
-    <general name="joint7" joint="joint7" gainprm="1" biasprm="0 -50 -15" forcerange="-12 12"/>
+    <general name="joint1" joint="joint1" gainprm="1" biastype="affine" biasprm="0 -600 -50"
+             forcerange="-87 87"/>
+    <general name="joint2" joint="joint2" gainprm="1" biastype="affine" biasprm="0 -600 -50"
+             forcerange="-87 87"/>
+    <general name="joint3" joint="joint3" gainprm="1" biastype="affine" biasprm="0 -600 -50"
+             forcerange="-87 87"/>
+    <general name="joint4" joint="joint4" gainprm="1" biastype="affine" biasprm="0 -600 -50"
+             forcerange="-87 87"/>
+    <general name="joint5" joint="joint5" gainprm="1" biastype="affine" biasprm="0 -250 -30"
+             forcerange="-12 12"/>
+    <general name="joint6" joint="joint6" gainprm="1" biastype="affine" biasprm="0 -150 -25"
+             forcerange="-12 12"/>
+    <general name="joint7" joint="joint7" gainprm="1" biastype="affine" biasprm="0 -50 -15"
+             forcerange="-12 12"/>
     <position name="gripper" joint="finger_left" kp="600" ctrlrange="0 0.055"
               forcerange="-70 70"/>
   </actuator>
+
+  <!-- What the robot measures, and all the Sim reports as measured state: joint encoders,
+       joint velocities, motor torques (the servo's actuator force after saturation), finger
+       positions. Never contact forces. -->
+  <sensor>
+    <jointpos name="q_joint1" joint="joint1"/>
+    <jointpos name="q_joint2" joint="joint2"/>
+    <jointpos name="q_joint3" joint="joint3"/>
+    <jointpos name="q_joint4" joint="joint4"/>
+    <jointpos name="q_joint5" joint="joint5"/>
+    <jointpos name="q_joint6" joint="joint6"/>
+    <jointpos name="q_joint7" joint="joint7"/>
+    <jointvel name="dq_joint1" joint="joint1"/>
+    <jointvel name="dq_joint2" joint="joint2"/>
+    <jointvel name="dq_joint3" joint="joint3"/>
+    <jointvel name="dq_joint4" joint="joint4"/>
+    <jointvel name="dq_joint5" joint="joint5"/>
+    <jointvel name="dq_joint6" joint="joint6"/>
+    <jointvel name="dq_joint7" joint="joint7"/>
+    <actuatorfrc name="tau_joint1" actuator="joint1"/>
+    <actuatorfrc name="tau_joint2" actuator="joint2"/>
+    <actuatorfrc name="tau_joint3" actuator="joint3"/>
+    <actuatorfrc name="tau_joint4" actuator="joint4"/>
+    <actuatorfrc name="tau_joint5" actuator="joint5"/>
+    <actuatorfrc name="tau_joint6" actuator="joint6"/>
+    <actuatorfrc name="tau_joint7" actuator="joint7"/>
+    <jointpos name="q_finger_left" joint="finger_left"/>
+    <jointpos name="q_finger_right" joint="finger_right"/>
+  </sensor>
 </mujoco>

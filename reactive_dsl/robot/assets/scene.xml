@@ -32,6 +32,11 @@
     <material name="orange" rgba="1 0.45 0 1" specular="0.3" shininess="0.3"/>
   </asset>
 
+  <custom>
+    <!-- The object `object` stands for in a task (DESIGN: the scene's designated target). -->
+    <text name="designated_object" data="orange"/>
+  </custom>
+
   <include file="panda_arm.xml"/>
 
   <worldbody>
