@@ -149,7 +149,7 @@ class TaskOTG:
         out = self._out
         try:
             result = self._otg.update(inp, out)
-        except RuckigError as e:
+        except (RuckigError, ValueError) as e:  # ValueError: a code the enum lacks (-101)
             self._hold(x, str(e).strip())
             return
         if result == Result.Finished:

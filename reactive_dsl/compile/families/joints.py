@@ -1,0 +1,47 @@
+"""The robot's own hard limits: joint invariant-set bounds (3) and torque limits (8d, 8f, 29)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from reactive_dsl.compile.context import CompileContext
+from reactive_dsl.compile.families.base import Family
+from reactive_dsl.control import invariance, robust
+from reactive_dsl.control.qp import RowBlock
+
+
+@dataclass(eq=False)
+class JointInvariantBounds(Family):
+    """Box ``u_inf(q, dq) <= u <= u_sup(q, dq)`` of eq. (3): braking is always possible."""
+
+    def box(self, ctx: CompileContext) -> tuple[ca.SX, ca.SX]:
+        r = ctx.robot
+        return invariance.invariant_accel_bounds(
+            ctx.q, ctx.dq, r.q_min, r.q_max, r.dq_max, r.ddq_max, ctx.Ts
+        )
+
+    def parameters(self) -> dict:
+        return {"joints": "all", "limits": "q, dq, ddq from the robot model"}
+
+
+@dataclass(eq=False)
+class TorqueLimits(Family):
+    """``-tau_max <= B u + h + tau_f <= tau_max`` (8d, 8f); with ``robust``, for every friction
+    torque within ``tau_f ± spread (F_c + F_v |dq|)`` (eq. (29))."""
+
+    friction_uncertainty: float = 0.0  # fraction of the nominal friction model
+
+    def blocks(self, ctx: CompileContext) -> list[RowBlock]:
+        tau_max = np.asarray(ctx.robot.tau_max, dtype=float)
+        spread = ctx.layout.add("friction_spread", 1)  # fraction; 0 when not robust
+        fc = np.asarray(ctx.robot.friction_coulomb, dtype=float)
+        fv = np.asarray(ctx.robot.friction_viscous, dtype=float)
+        delta = spread * (fc + fv * ca.fabs(ctx.dq))
+        lo, hi = robust.robust_torque_bounds(tau_max, ctx.tau_f - delta, ctx.tau_f + delta)
+        return [RowBlock(self.name, ctx.M, lo - ctx.h, hi - ctx.h, hard=True, tag=self)]
+
+    def parameters(self) -> dict:
+        return {"friction_uncertainty": self.friction_uncertainty}
