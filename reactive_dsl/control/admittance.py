@@ -1,0 +1,79 @@
+"""Mass-damper admittance on the task reference, eqs. (13)–(14), with the anti-windup reset.
+
+The filter turns an external force ``μ`` at the TCP into a deviation ``(Δx, Δẋ)`` of the
+reference the QP tracks, so the arm yields to a push like a mass ``M`` with damping ``D``
+(paper: ``M = I``, ``D = 20 I``). Because the trajectory generator re-plans every cycle from the
+*measured* state, the deviation the robot already made is part of that state; the filter only
+has to add the deviation of the next cycle, ``Ts Δẋ_k + ½ Ts² Δẍ_k`` and ``Δẋ_{k+1}``, to
+``(x^ref_{k+1}, ẋ^ref_{k+1})`` (eq. (14)).
+
+Anti-windup (section 4.2): when constraints stop the TCP from following the filtered reference,
+``Δẋ`` is reset from what the robot was commanded to do, ``Δẋ_{k+1} = ẋ_{k+1} − ẋ^ref_{k+1}``,
+so the filter never accumulates a velocity the robot cannot have.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Admittance:
+    """Discrete mass-damper filter of eq. (13) over ``dim`` task axes (diagonal M and D).
+
+    Args:
+        mass: ``M`` per axis (kg for forces), scalar or ``(dim,)``, > 0.
+        damping: ``D`` per axis (N s/m), scalar or ``(dim,)``, ≥ 0.
+        Ts: Sampling time, s.
+        dim: Number of axes (3: TCP position).
+
+    Attributes:
+        dx: Current deviation velocity ``Δẋ_k``, ``(dim,)``.
+        ddx: Deviation acceleration of the last update, ``(dim,)``.
+    """
+
+    def __init__(self, mass, damping, Ts: float, dim: int = 3) -> None:
+        m = np.broadcast_to(np.asarray(mass, dtype=float), (dim,)).copy()
+        d = np.broadcast_to(np.asarray(damping, dtype=float), (dim,)).copy()
+        if not (np.all(m > 0) and np.all(d >= 0) and Ts > 0):
+            raise ValueError("admittance needs mass > 0, damping >= 0 and Ts > 0")
+        self.inv_mass = 1.0 / m
+        self.damping = d
+        self.Ts = float(Ts)
+        self.dim = dim
+        self.dx = np.zeros(dim)
+        self.ddx = np.zeros(dim)
+        self._step = np.zeros(dim)
+
+    def reset(self) -> None:
+        """Back to rest (no deviation)."""
+        self.dx[:] = 0.0
+        self.ddx[:] = 0.0
+
+    def update(self, force: np.ndarray, x_ref: np.ndarray, dx_ref: np.ndarray) -> None:
+        """Advance (13) by one cycle under ``force`` and shift the reference in place (14).
+
+        Args:
+            force: External force ``μ_k`` at the TCP, ``(dim,)`` (N).
+            x_ref: Planned position one cycle ahead, modified in place, ``(dim,)``.
+            dx_ref: Planned velocity one cycle ahead, modified in place, ``(dim,)``.
+        """
+        Ts = self.Ts
+        dd = self.ddx
+        np.multiply(self.damping, self.dx, out=dd)
+        np.subtract(force, dd, out=dd)
+        dd *= self.inv_mass
+        st = self._step
+        np.multiply(self.dx, Ts, out=st)
+        st += (0.5 * Ts * Ts) * dd
+        x_ref += st
+        self.dx += Ts * dd
+        dx_ref += self.dx
+
+    def anti_windup(self, dx_next: np.ndarray, dx_ref_plan: np.ndarray) -> None:
+        """Reset ``Δẋ_{k+1} = ẋ_{k+1} − ẋ^ref_{k+1}`` from the commanded next velocity.
+
+        Args:
+            dx_next: Task velocity the QP's solution gives at ``k+1`` (eq. (5)), ``(dim,)``.
+            dx_ref_plan: The planner's ``ẋ^ref_{k+1}`` *before* the filter shifted it.
+        """
+        np.subtract(dx_next, dx_ref_plan, out=self.dx)
