@@ -131,7 +131,8 @@ def format_program(program: m.Program) -> str:
     for c_start, _, text in inner:
         owner = max(i for i in range(len(items)) if starts[i] <= c_start)
         same_line = "\n" not in program.source[ends[owner] : c_start]
-        if same_line and owner not in trailing and c_start >= ends[owner]:
+        # Only the first comment of an item may trail it, or comments would change order.
+        if same_line and owner not in trailing and not lines_of[owner] and c_start >= ends[owner]:
             trailing[owner] = text
         else:
             lines_of[owner].append(text)
