@@ -1,4 +1,4 @@
-"""Momentum observer: the TCP force estimated from motor torques against the force MuJoCo applies."""
+"""Momentum observer: TCP force from motor torques against the force MuJoCo applies."""
 
 from __future__ import annotations
 
