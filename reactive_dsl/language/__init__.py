@@ -27,12 +27,13 @@ from reactive_dsl.language.model import (
     Tolerance,
     Wall,
 )
-from reactive_dsl.language.parser import MAX_SOURCE_CHARS, check, parse
+from reactive_dsl.language.parser import MAX_SOURCE_CHARS, MAX_TOKENS, check, parse
 from reactive_dsl.language.span import NO_SPAN, Span
 
 __all__ = [
     "CODES",
     "MAX_SOURCE_CHARS",
+    "MAX_TOKENS",
     "NO_SPAN",
     "Accel",
     "Code",

@@ -347,11 +347,11 @@ class Builder:
             for earlier in walls[:i]:
                 if later.axis != earlier.axis or later.op == earlier.op:
                     continue
-                shared = [b for b in later.bodies if b in earlier.bodies]
-                if not shared:
-                    continue
                 low, high = (earlier, later) if earlier.op == ">=" else (later, earlier)
-                if low.value_m >= high.value_m:
+                if low.value_m < high.value_m:
+                    continue
+                shared = [b for b in later.bodies if b in earlier.bodies]
+                if shared:
                     self.error(
                         "E206",
                         f"walls leave `{shared[0]}` no free space: {low.axis} >= "

@@ -6,6 +6,7 @@ imported or executed.
 
 from __future__ import annotations
 
+from lark import Token
 from lark.exceptions import UnexpectedInput
 
 from reactive_dsl.errors import ParseError, TypeCheckError
@@ -14,11 +15,15 @@ from reactive_dsl.language.diagnostics import Diagnostic
 from reactive_dsl.language.grammar import parser
 from reactive_dsl.language.model import Program
 from reactive_dsl.language.span import Span
-from reactive_dsl.language.syntax import translate
+from reactive_dsl.language.syntax import token_span, translate
 
-#: Largest program text accepted, in characters. One instruction never comes close; the
-#: limit keeps every check well under 100 ms whatever the input.
+#: Largest program text accepted, in characters. One instruction never comes close (comments
+#: included); the limit turns a wrong file (a log, a binary) into one quick diagnostic.
 MAX_SOURCE_CHARS = 65_536
+#: Most tokens (words, numbers, symbols; comments and whitespace excluded) accepted. The
+#: richest instruction has a few dozen; the limit bounds the parse, and so keeps every check
+#: well under 100 ms whatever the input.
+MAX_TOKENS = 512
 #: At most this many diagnostics are reported for one program.
 MAX_DIAGNOSTICS = 50
 
@@ -43,6 +48,16 @@ def check(text: str, path: str | None = None) -> tuple[Program | None, list[Diag
                 "a program is one instruction; is this the right file?",
             )
         ]
+    excess = _token_beyond_limit(text)
+    if excess is not None:
+        return None, [
+            Diagnostic.make(
+                "E110",
+                f"the program has more than {MAX_TOKENS} tokens; one instruction needs far fewer",
+                token_span(excess),
+                "a program is one instruction; is this the right file?",
+            )
+        ]
     try:
         tree = parser().parse(text)
     except UnexpectedInput as exc:
@@ -57,6 +72,17 @@ def check(text: str, path: str | None = None) -> tuple[Program | None, list[Diag
     if instruction is None:
         return None, diagnostics
     return Program(instruction=instruction, source=text, path=path), diagnostics
+
+
+def _token_beyond_limit(text: str) -> Token | None:
+    """The first token past :data:`MAX_TOKENS`, lexing no further than that (or None)."""
+    try:
+        for count, tok in enumerate(parser().lex(text), start=1):
+            if count > MAX_TOKENS:
+                return tok
+    except UnexpectedInput:
+        pass  # the parser reports it, with the context the lexer lacks
+    return None
 
 
 def parse(text: str, path: str | None = None) -> Program:

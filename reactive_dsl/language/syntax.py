@@ -65,6 +65,8 @@ def closest(word: str, candidates: tuple[str, ...] | list[str]) -> str | None:
     for c in candidates:
         if c.lower() == word.lower():
             return c
+    if len(word) > 2 * max(map(len, candidates)):
+        return None  # far longer than any candidate: no near miss, and difflib would be slow
     match = difflib.get_close_matches(word.lower(), list(candidates), n=1, cutoff=0.6)
     return match[0] if match else None
 

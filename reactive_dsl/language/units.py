@@ -106,5 +106,7 @@ def suggest(spelling: str) -> str | None:
     by_fold = {c.lower(): c for c in candidates}
     if spelling.lower() in by_fold:
         return _ALIASES.get(by_fold[spelling.lower()], by_fold[spelling.lower()])
+    if len(spelling) > 2 * max(map(len, candidates)):
+        return None  # far longer than any unit: no near miss, and difflib would be slow
     match = difflib.get_close_matches(spelling, candidates, n=1, cutoff=0.6)
     return _ALIASES.get(match[0], match[0]) if match else None

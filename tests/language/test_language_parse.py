@@ -9,6 +9,7 @@ import pytest
 from reactive_dsl.errors import ParseError, ReactiveDSLError, TypeCheckError
 from reactive_dsl.language import (
     MAX_SOURCE_CHARS,
+    MAX_TOKENS,
     Compliant,
     Diagnostic,
     KeepVisible,
@@ -190,6 +191,19 @@ def test_huge_and_oversized_input() -> None:
     assert codes("reach orange " + "#" * (MAX_SOURCE_CHARS + 1)) == ["E110"]
 
 
+def test_too_many_tokens_is_one_quick_diagnostic() -> None:
+    fits = "reach orange " + "wall y >= 0.1 " * ((MAX_TOKENS - 2) // 4)
+    assert check(fits)[0] is not None
+    d = only(fits + "keep_visible " * 3)
+    assert d.code == "E110"
+    assert d.message == (
+        f"the program has more than {MAX_TOKENS} tokens; one instruction needs far fewer"
+    )
+    assert (d.span.start, d.span.end) == (len(fits) + 26, len(fits) + 38)  # one past the limit
+    # Comments and whitespace do not count.
+    assert check("# x\n" * 5000 + "reach orange" + "\n" * 20000)[0] is not None
+
+
 def test_render_has_position_source_line_caret_and_hint() -> None:
     text = "grasp orange\n  keep_visable wall y>=0.2"
     d = only(text)
@@ -202,7 +216,7 @@ def test_render_has_position_source_line_caret_and_hint() -> None:
 
 
 def test_render_windows_a_huge_line() -> None:
-    text = "reach orange " + "keep_visible " * 3000 + "wal"
+    text = "reach orange " + "keep_visible " * 500 + "wal"
     d = only(text)
     rendered = d.render(text).split("\n")
     assert max(len(line) for line in rendered[1:]) < 130
