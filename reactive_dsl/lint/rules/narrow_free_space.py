@@ -16,22 +16,27 @@ MIN_FREE_SLAB_M = 0.05
 def _check(program: Program, robot: Any) -> Iterator[Diagnostic]:
     walls = program.instruction.walls
     for i, later in enumerate(walls):
+        # One finding per wall that narrows a slab: the narrowest slab it closes.
+        narrowest: tuple[float, Any, str] | None = None
         for earlier in walls[:i]:
             if later.axis != earlier.axis or later.op == earlier.op:
                 continue
-            shared = [b for b in later.bodies if b in earlier.bodies]
-            if not shared:
-                continue
             low, high = (earlier, later) if earlier.op == ">=" else (later, earlier)
             width = high.value_m - low.value_m
-            if 0 < width < MIN_FREE_SLAB_M:
-                yield RULE.finding(
-                    f"walls leave `{shared[0]}` a free slab only {width * 1000:g} mm thick "
-                    f"along {later.axis}",
-                    later.span,
-                    f"the other wall is at {earlier.span.line}:{earlier.span.column}; "
-                    f"leave at least {MIN_FREE_SLAB_M * 100:g} cm",
-                )
+            if not 0 < width < MIN_FREE_SLAB_M or (narrowest and width >= narrowest[0]):
+                continue
+            shared = [b for b in later.bodies if b in earlier.bodies]
+            if shared:
+                narrowest = (width, earlier, shared[0])
+        if narrowest is not None:
+            width, earlier, frame = narrowest
+            yield RULE.finding(
+                f"walls leave `{frame}` a free slab only {width * 1000:g} mm thick "
+                f"along {later.axis}",
+                later.span,
+                f"the other wall is at {earlier.span.line}:{earlier.span.column}; "
+                f"leave at least {MIN_FREE_SLAB_M * 100:g} cm",
+            )
 
 
 RULE = Rule(

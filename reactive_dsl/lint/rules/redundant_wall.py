@@ -12,18 +12,20 @@ from reactive_dsl.lint.rule import Rule
 
 def _check(program: Program, robot: Any) -> Iterator[Diagnostic]:
     walls = program.instruction.walls
-    for i, wall in enumerate(walls):
-        for j, other in enumerate(walls):
-            if i == j or other.axis != wall.axis or other.op != wall.op:
+    # (side, strictness, frames) once per wall: the pair loop below stays cheap for many walls.
+    keys = [((w.axis, w.op), w.sign * w.value_m, frozenset(w.bodies)) for w in walls]
+    for i, (side, strictness, frames) in enumerate(keys):
+        for j, (other_side, other_strictness, other_frames) in enumerate(keys):
+            if i == j or other_side != side:
                 continue
-            if not set(wall.bodies) <= set(other.bodies):
+            # `other` is at least as strict as this wall (the earlier of two equal ones wins).
+            if other_strictness < strictness or (other_strictness == strictness and j > i):
                 continue
-            # `other` is at least as strict as `wall` on the allowed side (sign * value larger).
-            stricter = other.sign * other.value_m > wall.sign * wall.value_m
-            if stricter or (other.sign * other.value_m == wall.sign * wall.value_m and j < i):
+            if frames <= other_frames:
+                other = walls[j]
                 yield RULE.finding(
                     f"this wall is implied by the wall at {other.span.line}:{other.span.column}",
-                    wall.span,
+                    walls[i].span,
                     "remove it; the stricter wall already keeps these frames out",
                 )
                 break

@@ -1,0 +1,60 @@
+"""Every lint rule on its own good and bad examples, and the wall rules on many walls."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from reactive_dsl.language import CODES, parse
+from reactive_dsl.lint import RULES, lint
+from reactive_dsl.lint.rule import Rule
+
+
+def findings(text: str, rule: Rule | None = None) -> list[tuple[str, int]]:
+    program = parse(text)
+    return [(d.code, d.span.column) for d in lint(program, rules=[rule] if rule else RULES)]
+
+
+def test_every_lint_code_has_exactly_one_rule() -> None:
+    assert sorted(r.code for r in RULES) == sorted(c for c in CODES if c.startswith("L"))
+    for rule in RULES:
+        assert rule.name == CODES[rule.code].name
+        assert rule.bad_examples and rule.good_examples
+
+
+@pytest.mark.parametrize("rule", RULES, ids=lambda r: r.code)
+def test_rule_fires_on_its_bad_examples_only(rule: Rule) -> None:
+    for text in rule.bad_examples:
+        found = lint(parse(text), rules=[rule])
+        assert [d.code for d in found] == [rule.code], text
+        assert found[0].severity == CODES[rule.code].severity
+        assert found[0].hint
+    for text in rule.good_examples:
+        assert lint(parse(text), rules=[rule]) == [], text
+
+
+def test_redundant_wall_names_the_stricter_one() -> None:
+    text = "reach orange wall y >= 0.1 wall y >= 0.2 wall y >= 0.2"
+    found = lint(parse(text))
+    assert [(d.code, d.span.column) for d in found] == [("L301", 14), ("L301", 42)]
+    assert found[0].message == "this wall is implied by the wall at 1:28"
+    assert found[1].message == "this wall is implied by the wall at 1:28"
+    # A wall on more frames is not implied by one on fewer.
+    assert findings("reach orange wall y >= 0.1 wall y >= 0.2 for tcp") == []
+
+
+def test_narrow_slab_is_reported_once_per_wall() -> None:
+    text = "reach orange wall z >= 0.30 wall z >= 0.31 wall z <= 0.32"
+    found = lint(parse(text))
+    assert [d.code for d in found] == ["L301", "L302"]
+    assert "10 mm" in found[1].message
+
+
+def test_wall_rules_stay_fast_on_many_walls() -> None:
+    walls = "".join(f"wall y >= {i} " for i in range(127))
+    program = parse("reach orange " + walls)
+    start = time.perf_counter()
+    found = lint(program)
+    assert time.perf_counter() - start < 0.05
+    assert len(found) == 126
