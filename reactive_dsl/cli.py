@@ -6,6 +6,7 @@ found a file to reformat; 2 bad input (syntax, type, usage, unreadable file).
 
 from __future__ import annotations
 
+import errno
 import json
 import sys
 from dataclasses import dataclass, field
@@ -71,7 +72,12 @@ def read_source(file: str) -> Source:
     """Read ``file`` (``-`` for stdin) as UTF-8; unreadable or undecodable input -> E112/E111."""
     name = STDIN_NAME if file == "-" else file
     try:
-        data = sys.stdin.buffer.read() if file == "-" else Path(file).read_bytes()
+        if file != "-":
+            data = Path(file).read_bytes()
+        elif sys.stdin is None:  # started with standard input closed
+            raise OSError(errno.EBADF, "standard input is closed")
+        else:
+            data = sys.stdin.buffer.read()
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         return Source(
@@ -79,6 +85,11 @@ def read_source(file: str) -> Source:
             "",
             [Diagnostic.make("E112", f"cannot read `{file}`: {reason}", Span.at_offset("", 0))],
         )
+    return decode_source(name, data)
+
+
+def decode_source(name: str, data: bytes) -> Source:
+    """Decode program bytes as UTF-8 (a byte-order mark is dropped); invalid UTF-8 -> E111."""
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -123,7 +134,8 @@ def print_diagnostics(results: list[tuple[Source, list[Diagnostic]]], fmt: Outpu
         stdout.print(Text(f"{errors} error(s), {warnings} warning(s)"))
 
 
-def _check_one(src: Source) -> tuple[Program | None, list[Diagnostic]]:
+def check_source(src: Source) -> tuple[Program | None, list[Diagnostic]]:
+    """What ``rtask check`` computes for one source: the program, or why there is none."""
     if not src.readable:
         return None, src.diagnostics
     return check(src.text, src.name)
@@ -148,7 +160,7 @@ def _root(
 @app.command("check")
 def check_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
     """Parse and type-check programs (exit 2 on any error)."""
-    results = [(src, _check_one(src)[1]) for src in map(read_source, files)]
+    results = [(src, check_source(src)[1]) for src in map(read_source, files)]
     print_diagnostics(results, fmt)
     bad = any(has_errors(diags) for _, diags in results)
     raise typer.Exit(EXIT_BAD_INPUT if bad else EXIT_OK)
@@ -160,7 +172,7 @@ def lint_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
     results: list[tuple[Source, list[Diagnostic]]] = []
     bad_input = failed = False
     for src in map(read_source, files):
-        program, diagnostics = _check_one(src)
+        program, diagnostics = check_source(src)
         if program is None:
             bad_input = True
         else:
@@ -183,7 +195,7 @@ def fmt_cmd(
     changed = unwritable = False
     for file in files:
         src = read_source(file)
-        program, diagnostics = _check_one(src)
+        program, diagnostics = check_source(src)
         if program is None:
             bad.append((src, diagnostics))
             continue

@@ -17,7 +17,7 @@ import pytest
 from typer.testing import CliRunner
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import app
+from reactive_dsl.cli import app, check_source, decode_source
 from reactive_dsl.language import CODES, MAX_SOURCE_CHARS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -378,3 +378,27 @@ def test_real_process_survives_an_ascii_only_terminal() -> None:
     assert proc.returncode == 2
     assert b"Traceback" not in proc.stderr
     assert b"error[E100]" in proc.stdout
+
+
+def test_closed_stdin_is_bad_input_not_a_traceback() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "reactive_dsl.cli", "check", "-"],
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        cwd=ROOT,
+        timeout=60,
+        check=False,
+        preexec_fn=lambda: os.close(0),
+    )
+    assert proc.returncode == 2
+    assert b"Traceback" not in proc.stderr
+    assert b"error[E112]: cannot read `-`: standard input is closed" in proc.stdout
+
+
+def test_decode_source_is_what_check_reads() -> None:
+    assert decode_source("p", b"\xef\xbb\xbfreach orange").text == "reach orange"
+    bad = decode_source("p", b"reach \xc3")
+    assert not bad.readable
+    assert [d.code for d in check_source(bad)[1]] == ["E111"]
+    program, found = check_source(decode_source("p", b"reach orange wall y >= 0.2"))
+    assert program is not None and found == []
