@@ -12,6 +12,7 @@ from lark.exceptions import UnexpectedInput
 from reactive_dsl.errors import ParseError, TypeCheckError
 from reactive_dsl.language.builder import Builder
 from reactive_dsl.language.diagnostics import Diagnostic
+from reactive_dsl.language.formatter import format_program
 from reactive_dsl.language.grammar import parser
 from reactive_dsl.language.model import Program
 from reactive_dsl.language.span import Span
@@ -71,7 +72,23 @@ def check(text: str, path: str | None = None) -> tuple[Program | None, list[Diag
     diagnostics = builder.diagnostics[:MAX_DIAGNOSTICS]
     if instruction is None:
         return None, diagnostics
-    return Program(instruction=instruction, source=text, path=path), diagnostics
+    program = Program(instruction=instruction, source=text, path=path)
+    # `rtask fmt` writes every unit out and indents; what it writes must check too.
+    canonical = format_program(program)
+    if len(canonical) > MAX_SOURCE_CHARS:
+        excess = f"is longer than {MAX_SOURCE_CHARS} characters"
+    elif _token_beyond_limit(canonical) is not None:
+        excess = f"has more than {MAX_TOKENS} tokens"
+    else:
+        return program, diagnostics
+    return None, [
+        Diagnostic.make(
+            "E110",
+            f"with every unit written out (as `rtask fmt` writes it) the program {excess}",
+            instruction.span,
+            "a program is one instruction; is this the right file?",
+        )
+    ]
 
 
 def _token_beyond_limit(text: str) -> Token | None:

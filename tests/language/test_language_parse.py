@@ -192,16 +192,30 @@ def test_huge_and_oversized_input() -> None:
 
 
 def test_too_many_tokens_is_one_quick_diagnostic() -> None:
-    fits = "reach orange " + "wall y >= 0.1 " * ((MAX_TOKENS - 2) // 4)
+    fits = "reach orange " + "wall y >= 0.1 m " * ((MAX_TOKENS - 2) // 5)
     assert check(fits)[0] is not None
     d = only(fits + "keep_visible " * 3)
     assert d.code == "E110"
     assert d.message == (
         f"the program has more than {MAX_TOKENS} tokens; one instruction needs far fewer"
     )
-    assert (d.span.start, d.span.end) == (len(fits) + 26, len(fits) + 38)  # one past the limit
+    assert (d.span.start, d.span.end) == (len(fits), len(fits) + 12)  # one past the limit
     # Comments and whitespace do not count.
     assert check("# x\n" * 5000 + "reach orange" + "\n" * 20000)[0] is not None
+
+
+def test_a_program_whose_canonical_form_is_too_large_is_rejected() -> None:
+    # Within the limit as written, but `fmt` would add a unit to every wall.
+    bare = "reach orange " + "wall y >= 0.1 " * ((MAX_TOKENS - 2) // 4)
+    d = only(bare)
+    assert d.code == "E110"
+    assert d.message == (
+        f"with every unit written out (as `rtask fmt` writes it) the program has more than "
+        f"{MAX_TOKENS} tokens"
+    )
+    # `fmt` indents comments inside the instruction.
+    commented = "reach orange\n" + "#\n" * (MAX_SOURCE_CHARS // 2 - 20) + "keep_visible"
+    assert "longer than" in only(commented).message
 
 
 def test_render_has_position_source_line_caret_and_hint() -> None:

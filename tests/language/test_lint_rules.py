@@ -52,9 +52,9 @@ def test_narrow_slab_is_reported_once_per_wall() -> None:
 
 
 def test_wall_rules_stay_fast_on_many_walls() -> None:
-    walls = "".join(f"wall y >= {i} " for i in range(127))
+    walls = "".join(f"wall y >= {i} m " for i in range(102))
     program = parse("reach orange " + walls)
     start = time.perf_counter()
     found = lint(program)
     assert time.perf_counter() - start < 0.05
-    assert len(found) == 126
+    assert len(found) == 101
