@@ -10,7 +10,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict
 
 from reactive_dsl.language.codes import Severity, lookup
-from reactive_dsl.language.span import Span
+from reactive_dsl.language.span import Span, position
 
 #: Longest source excerpt shown under a diagnostic, in characters.
 _EXCERPT = 100
@@ -71,9 +71,9 @@ class Diagnostic(BaseModel):
         name = path if path is not None else "<input>"
         line, col = self.span.line, self.span.column
         out = [f"{name}:{line}:{col}: {self.severity}[{self.code}]: {self.message}"]
-        lines = source.split("\n")
-        if source and 1 <= line <= len(lines):
-            text = lines[line - 1].rstrip("\r").expandtabs(1)
+        text = _source_line(source, self.span)
+        if text is not None:
+            text = text.rstrip("\r").expandtabs(1)
             gutter = f"{line:>4} | "
             if self.span.end_line == line:
                 width = max(1, self.span.end_column - col)
@@ -91,6 +91,19 @@ class Diagnostic(BaseModel):
         if self.hint:
             out.append(f"     = hint: {self.hint}")
         return "\n".join(out)
+
+
+def _source_line(source: str, span: Span) -> str | None:
+    """The text of the span's first line, found without splitting a possibly huge source."""
+    if not source:
+        return None
+    if span.start <= len(source) and position(source, span.start) == (span.line, span.column):
+        first = source.rfind("\n", 0, span.start) + 1
+    else:  # a span built by hand: trust its line number
+        lines = source.split("\n")
+        return lines[span.line - 1] if 1 <= span.line <= len(lines) else None
+    last = source.find("\n", first)
+    return source[first : last if last >= 0 else len(source)]
 
 
 def has_errors(diagnostics: list[Diagnostic]) -> bool:

@@ -274,6 +274,8 @@ def mutant(rng: random.Random) -> bytes:
     for _ in range(rng.choice([1, 1, 2, 3, 4])):
         mutation = rng.choice(RARE_MUTATIONS if rng.random() < 0.02 else TEXT_MUTATIONS)
         text = mutation(rng, text)
+        if len(text) > 1 << 20:
+            break  # megabyte inputs are the largest; stacking more onto them adds nothing
     data = text.encode("utf-8")
     if rng.random() < 0.3:
         for _ in range(rng.randrange(1, 4)):

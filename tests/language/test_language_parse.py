@@ -290,3 +290,15 @@ def test_dimension_messages_use_the_right_article() -> None:
     assert only("reach orange timeout 5 deg").message.startswith("`5 deg` is an angle;")
     assert "takes an image distance" in only("reach orange keep_visible 3 m/s^2").message
     assert only("reach [1 s, 0, 0]").message.startswith("`1 s` is a time;")
+
+
+def test_render_of_a_huge_source_shows_only_the_spanned_line() -> None:
+    text = "reach orange\n" + "# filler\n" * 200_000 + "keep_visable\n" + "#\n" * 200_000
+    (d,) = check(text)[1]
+    assert d.code == "E110"
+    rendered = d.render(text).split("\n")
+    assert rendered[1] == f"{d.span.line:>4} | # filler"
+    # A span built by hand (offsets not filled in) still shows its line.
+    by_hand = Span(line=2, column=1, end_line=2, end_column=2, start=0, end=0)
+    d = Diagnostic.make("E104", "unknown modifier `b`", by_hand)
+    assert d.render("a\nb", "p.task").split("\n")[1:3] == ["   2 | b", "     | ^"]
