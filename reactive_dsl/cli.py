@@ -234,3 +234,8 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# Commands defined in their own modules register themselves on ``app`` (import last: they
+# import this module's helpers).
+from reactive_dsl import cli_run as _cli_run  # noqa: E402, F401

@@ -1,0 +1,156 @@
+"""``rtask run``: run a program in the bundled MuJoCo scene, print the outcome, write ``--out``.
+
+Registered on :data:`reactive_dsl.cli.app` when :mod:`reactive_dsl.cli` is imported. Uses the
+embedding API (:class:`~reactive_dsl.runtime.interpreter.Interpreter`) exactly as a user's own
+loop would (see ``examples/embed_loop.py``).
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+from rich.text import Text
+
+from reactive_dsl.cli import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    OutputFormat,
+    app,
+    check_source,
+    print_diagnostics,
+    read_source,
+    stderr,
+    stdout,
+)
+from reactive_dsl.errors import ReactiveDSLError
+
+
+class Perception(StrEnum):
+    """Where the target's position comes from."""
+
+    camera = "camera"
+    truth = "truth"
+
+
+def _fmt_stats(s) -> str:
+    return f"mean {s.mean:.0f} / p50 {s.p50:.0f} / p99 {s.p99:.0f} / max {s.max:.0f}"
+
+
+def outcome_table(summary) -> Table:
+    """The outcome of one run as a two-column rich table."""
+    t = Table(title="rtask run", show_header=False, title_justify="left")
+    t.add_column("key", style="bold")
+    t.add_column("value")
+    style = "green" if summary.success else "red"
+    t.add_row("outcome", Text(f"{summary.outcome} ({summary.message})", style=style))
+    t.add_row("success", Text(str(summary.success).lower(), style=style))
+    t.add_row("robust", str(summary.robust).lower())
+    t.add_row("cycles / sim time", f"{summary.cycles} / {summary.sim_time_s:.2f} s")
+    t.add_row("final position error", f"{summary.final_position_error_m * 1000:.1f} mm")
+    wm = summary.wall_min_margin_m
+    t.add_row("wall min margin", "-" if wm is None else f"{wm * 1000:.1f} mm")
+    vm = summary.visibility_min_margin_px
+    t.add_row("visibility min margin", "-" if vm is None else f"{vm:.1f} px")
+    t.add_row("frames target outside", str(summary.frames_target_outside))
+    t.add_row("QP infeasible cycles", str(summary.qp_infeasible_cycles))
+    t.add_row(
+        "joint / torque violations",
+        f"{summary.joint_limit_violations} / {summary.torque_limit_violations}",
+    )
+    t.add_row("max push", f"{summary.max_push_N:.1f} N")
+    t.add_row("cycle time (µs)", _fmt_stats(summary.cycle_us))
+    t.add_row("QP time (µs)", _fmt_stats(summary.qp_us))
+    for r in summary.relaxed:
+        where = f"{r.line}:{r.column}" if r.line is not None else "built-in"
+        t.add_row(
+            "relaxed", f"`{r.name}` at {where}, {r.cycles} cycles, max slack {r.max_slack:.3g}"
+        )
+    return t
+
+
+@app.command("run")
+def run_cmd(
+    file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Write summary.json and trace.npz here.")
+    ] = None,
+    scenario: Annotated[
+        str, typer.Option("--scenario", help="Built-in `nominal` or `push`, or a TOML file.")
+    ] = "nominal",
+    no_robust: Annotated[
+        bool, typer.Option("--no-robust", help="Turn robust bounds off (for comparison).")
+    ] = False,
+    perception: Annotated[
+        Perception,
+        typer.Option("--perception", help="`camera` (rendered + OpenCV) or `truth` (+ noise)."),
+    ] = Perception.camera,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
+    duration: Annotated[
+        float | None, typer.Option("--duration", help="Simulated seconds (default: timeout + 2).")
+    ] = None,
+    backend: Annotated[str, typer.Option("--backend", help="QP backend (CasADi conic).")] = "daqp",
+    robot: Annotated[
+        Path | None, typer.Option("--robot", help="A user's MJCF/URDF (not supported yet).")
+    ] = None,
+    no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
+) -> None:
+    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
+    from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+
+    src = read_source(file)
+    program, diagnostics = check_source(src)
+    if program is None:
+        print_diagnostics([(src, diagnostics)], OutputFormat.text)
+        raise typer.Exit(EXIT_BAD_INPUT)
+    if robot is not None:
+        stderr.print(
+            Text(
+                "error: --robot is not supported by `rtask run` yet; the bundled arm is used "
+                "by default",
+                style="bold red",
+            )
+        )
+        raise typer.Exit(EXIT_BAD_INPUT)
+    if duration is not None and not duration > 0:
+        stderr.print(Text("error: --duration must be positive", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT)
+    cfg = RunConfig(
+        scenario=scenario,
+        robust=False if no_robust else None,
+        backend=backend,
+        seed=seed,
+        duration=duration,
+        perception=perception.value,
+    )
+    try:
+        with Progress(
+            TextColumn("[bold]running"),
+            BarColumn(),
+            TextColumn("{task.fields[t]:.2f} s simulated"),
+            TimeElapsedColumn(),
+            console=stderr,
+            transient=True,
+        ) as bar:
+            task = bar.add_task("run", total=None, t=0.0)
+
+            def progress(t: float, total: float) -> None:
+                bar.update(task, completed=t, total=total, t=t)
+
+            result = run_program(program, cfg, progress=progress)
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    summary = result.summary
+    stdout.print(outcome_table(summary))
+    if out is not None:
+        write_outputs(result, out)
+        stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
+    if not no_video and out is not None:
+        stdout.print(Text("video: not rendered (not built yet; use --no-video to silence this)"))
+    raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)

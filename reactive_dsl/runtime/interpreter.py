@@ -1,0 +1,474 @@
+"""The embedding API: ``Interpreter(program, robot).step(q, dq, measurements, t) -> Command``.
+
+One call is one cycle of Algorithm 1: kinematics and dynamics (Pinocchio), Ruckig re-planned
+from the *measured* task state, the QP (8) with the second stage (12), integration of the double
+integrator (1) into the references sent to the axis controllers. The simulator is only one
+client of this class; a real arm calls ``step`` from its own 250 Hz loop.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from reactive_dsl.compile import CompileOptions, TaskController, compile_program
+from reactive_dsl.compile.compiler import ANGULAR_ACCEL_RAD_S2, ANGULAR_SPEED_RAD_S
+from reactive_dsl.control.observer import MomentumObserver
+from reactive_dsl.control.otg import TaskOTG
+from reactive_dsl.errors import TaskRuntimeError
+from reactive_dsl.runtime.compliance import FORCE_DEADBAND_N, Compliance, push_force
+
+APPROACH_HEIGHT_M = 0.10  # `reach <object>` and `grasp` go to this height above its centre
+LIFT_HEIGHT_M = 0.06  # `grasp` lifts the object by this much
+GRIPPER_CLOSE_S = 0.6  # time given to the gripper to close before lifting
+SETTLE_SPEED_M_S = 0.01  # the TCP counts as arrived below this speed (and within tolerance)
+STALL_S = 1.5  # no progress for this long, away from the goal: the task is infeasible
+TASK_DIM = 6
+# Ruckig plans with 90 % of the task acceleration bound (8h), so the QP keeps some authority to
+# correct the small tracking errors it re-plans from, and with a jerk bound of 100 x the
+# acceleration bound (full acceleration within 10 ms). A jerk bound of 10 x made the
+# time-optimal plan re-planned from the measured state overshoot and circle the goal: a
+# velocity 1 % off the plan puts the state beyond the jerk-limited braking curve each cycle.
+OTG_ACCEL_SHARE = 0.9
+OTG_JERK_PER_ACCEL = 100.0
+
+_perf = time.perf_counter_ns
+
+
+@dataclass
+class Measurements:
+    """What the robot and its sensors report besides joint positions and velocities.
+
+    Attributes:
+        tau: motor torques actually applied (n,), N m; drives the force observer.
+        target_position: the target's estimated world position (3,), m (perception).
+        target_velocity: its estimated velocity (3,), m/s.
+        target_valid: an estimate exists.
+        target_lost: the target has not been seen for longer than the grace period.
+        gripper: gripper opening, m, if known.
+    """
+
+    tau: np.ndarray | None = None
+    target_position: np.ndarray | None = None
+    target_velocity: np.ndarray | None = None
+    target_valid: bool = False
+    target_lost: bool = False
+    gripper: float | None = None
+
+
+@dataclass
+class Status:
+    """Where the task is: ``phase`` while running; ``outcome`` (DESIGN.md) once ``done``."""
+
+    phase: str = "start"
+    done: bool = False
+    outcome: str | None = None
+    message: str = ""
+
+
+@dataclass
+class Command:
+    """References for the axis controllers; overwritten in place by the next ``step``.
+
+    Attributes:
+        q_ref: joint positions for the next cycle (n,), rad (eq. (1)).
+        dq_ref: joint velocities for the next cycle (n,), rad/s.
+        tau_ff: feed-forward torque ``B u + h + tau_f`` (n,), N m.
+        gripper: 0 open, 1 closed.
+    """
+
+    q_ref: np.ndarray
+    dq_ref: np.ndarray
+    tau_ff: np.ndarray
+    gripper: float = 0.0
+    status: Status = field(default_factory=Status)
+
+
+class Interpreter:
+    """Runs one compiled program against a robot, one cycle per :meth:`step`.
+
+    Args:
+        program: a typed :class:`~reactive_dsl.language.Program`.
+        robot: a :class:`~reactive_dsl.robot.Robot` (the controller's model).
+        options: compile options (backend, robust override, Ts).
+        controller: an already compiled controller for this program and robot (skips
+            compilation; lets several runs share one QP build).
+    """
+
+    def __init__(
+        self,
+        program,
+        robot,
+        options: CompileOptions | None = None,
+        controller: TaskController | None = None,
+    ) -> None:
+        self.robot = robot
+        self.tc = controller or compile_program(program, robot, options)
+        self.program = program
+        tc = self.tc
+        self.Ts = tc.options.Ts
+        n = robot.n
+        self.n = n
+        ins = program.instruction
+        self.action = ins.action
+        target = ins.target
+        self._point_target = np.asarray(target.xyz, dtype=float) if hasattr(target, "xyz") else None
+        self.target_name = getattr(target, "name", None)
+        self.i_tcp = robot.frame_index("tcp")
+        self.otg = TaskOTG(
+            TASK_DIM,
+            self.Ts,
+            np.r_[np.full(3, tc.speed), np.full(3, ANGULAR_SPEED_RAD_S)],
+            OTG_ACCEL_SHARE * np.r_[np.full(3, tc.accel), np.full(3, ANGULAR_ACCEL_RAD_S2)],
+            OTG_JERK_PER_ACCEL * np.r_[np.full(3, tc.accel), np.full(3, ANGULAR_ACCEL_RAD_S2)],
+        )
+        self._v_lin = tc.speed
+        self._v_max = np.r_[np.full(3, tc.speed), np.full(3, ANGULAR_SPEED_RAD_S)]
+        self.p = tc.qp.p
+        s = tc.slices
+        self._s = s
+        self._write_constants()
+        # preallocated per-cycle state
+        self.x = np.zeros(TASK_DIM)
+        self.dx = np.zeros(TASK_DIM)
+        self.ddx = np.zeros(TASK_DIM)
+        self.goal = np.zeros(TASK_DIM)
+        self.x_ref = np.zeros(TASK_DIM)
+        self.dx_ref = np.zeros(TASK_DIM)
+        self.u = np.zeros(n)
+        self.R_goal = np.eye(3)
+        self._Rtmp = np.eye(3)
+        self.command = Command(np.zeros(n), np.zeros(n), np.zeros(n))
+        self.status = self.command.status
+        self.timings = np.zeros(6)  # kinematics, otg, qp_data, stage1, stage2, total (ns)
+        self.last_result = None
+        self.goal_position = np.zeros(3)
+        self._stop_at = np.zeros(3)
+        self._stop_set = False
+        self._started = False
+        self._t0 = 0.0
+        self._phase_t = 0.0
+        self._best_err = np.inf
+        self._best_t = 0.0
+        self._object_pos = np.zeros(3)
+        self._have_object = False
+        self._gripper = 0.0
+        self._compliance = None
+        self._dx_next = np.zeros(TASK_DIM)
+        self._tau_comp = np.zeros(n)
+        #: The estimated TCP force beyond the deadband (3,), N: what the arm treats as a push.
+        self.push_force = np.zeros(3)
+        self._push_wrench = np.zeros(6)
+        #: Sensorless estimate of the external joint torques and TCP wrench (De Luca & Mattone).
+        self.observer = MomentumObserver(robot, self.Ts)
+        #: Estimated external force at the TCP (3,), N (zeros until motor torques arrive).
+        self.force_estimate: np.ndarray = self.observer.wrench[:3]
+        if tc.compliance is not None:
+            self._compliance = Compliance(tc.compliance, self.Ts)
+
+    # ------------------------------------------------------------------ set-up
+    def _write_constants(self) -> None:
+        e = self.tc.errors
+        s, p = self._s, self.p
+        if "robust_wall" in s:
+            p[s["robust_wall"]] = (e.wall_m, e.wall_m_s, e.wall_m, e.wall_m_s)
+        if "robust_feature" in s:
+            p[s["robust_feature"]] = (e.feature_px, e.feature_px_s, e.feature_px, e.feature_px_s)
+        if "friction_spread" in s:
+            p[s["friction_spread"]] = e.friction_spread
+
+    def reset(self) -> None:
+        """Forget the run so far (start pose, phase, filters); the QP is kept."""
+        self._started = False
+        self._stop_set = False
+        self.status.phase, self.status.done, self.status.outcome = "start", False, None
+        self.status.message = ""
+        self.ddx[:] = 0.0
+        self._have_object = False
+        self._gripper = 0.0
+        self.observer.reset()
+        if self._compliance is not None:
+            self._compliance.reset()
+
+    def set_target(self, position: np.ndarray) -> None:
+        """Move a point target (``reach [x, y, z]``) while running; the next cycle re-plans.
+
+        For a scene-object target the position comes from ``Measurements`` instead.
+
+        Raises:
+            TaskRuntimeError: The program's target is a scene object, or ``position`` is not
+                three finite numbers.
+        """
+        if self._point_target is None:
+            raise TaskRuntimeError("the target is a scene object: its position is perceived")
+        pos = np.asarray(position, dtype=float)
+        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+            raise TaskRuntimeError(f"a target position is 3 finite numbers, got {position!r}")
+        self._point_target[:] = pos
+        self._best_err, self._best_t = np.inf, self._best_t
+
+    # ------------------------------------------------------------------ goal logic
+    def _update_target(self, m: Measurements | None) -> bool:
+        """Refresh the target's world position; False if it is not known."""
+        if self._point_target is not None:
+            self._object_pos[:] = self._point_target
+            self._have_object = True
+            return True
+        if m is not None and m.target_valid and m.target_position is not None:
+            # once grasped the object moves with the hand: keep the last pre-grasp estimate
+            if self.status.phase not in ("close", "lift"):
+                self._object_pos[:] = m.target_position
+            self._have_object = True
+        return self._have_object
+
+    def _goal_for_phase(self) -> None:
+        g = self.goal_position
+        g[:] = self._object_pos
+        phase = self.status.phase
+        if self._point_target is not None and self.action != "grasp":
+            return
+        if phase in ("reach", "pregrasp", "track"):
+            g[2] += APPROACH_HEIGHT_M
+        elif phase == "lift":
+            g[2] += LIFT_HEIGHT_M
+
+    def _finish(self, outcome: str, message: str) -> None:
+        st = self.status
+        st.done, st.outcome, st.message = True, outcome, message
+        st.phase = "done"
+
+    def _advance(self, t: float, err: float, speed: float, m: Measurements | None) -> None:
+        st = self.status
+        tc = self.tc
+        elapsed = t - self._t0
+        lost = m is not None and m.target_lost and self._point_target is None
+        if lost and st.phase not in ("close", "lift"):
+            self._finish("lost_target", f"`{self.target_name}` was lost by the camera")
+            return
+        arrived = err <= tc.tolerance and speed <= SETTLE_SPEED_M_S
+        if st.phase == "track":
+            if elapsed >= tc.timeout:
+                self._finish("timeout", f"tracked `{self.target_name}` for {tc.timeout:g} s")
+            return
+        if elapsed >= tc.timeout:
+            self._finish("timeout", f"not done after {tc.timeout:g} s ({self._limiting()})")
+            return
+        if arrived:
+            if st.phase == "reach":
+                self._finish("reached", f"within {err * 1000:.1f} mm of the goal")
+                return
+            if st.phase == "pregrasp":
+                self._set_phase("approach", t)
+            elif st.phase == "approach":
+                self._gripper = 1.0
+                self._set_phase("close", t)
+        if st.phase == "close" and t - self._phase_t >= GRIPPER_CLOSE_S:
+            self._set_phase("lift", t)
+        if st.phase == "lift" and arrived:
+            self._finish("grasped", "gripper closed and object lifted")
+            return
+        # stall: no progress towards the goal for STALL_S
+        if err < self._best_err - 1e-3:
+            self._best_err, self._best_t = err, t
+        elif self._pushed():
+            self._best_t = t  # a push holding the arm back is not a stall
+        elif t - self._best_t > STALL_S and st.phase != "close" and not arrived:
+            self._finish("infeasible", f"stopped {err * 1000:.0f} mm short: {self._limiting()}")
+
+    def _pushed(self) -> bool:
+        return bool(np.any(self.push_force))
+
+    def _set_phase(self, phase: str, t: float) -> None:
+        self.status.phase = phase
+        self._phase_t = t
+        self._best_err, self._best_t = np.inf, t
+
+    def _limiting(self) -> str:
+        """Which limit holds the arm back, in the user's words."""
+        r = self.robot
+        q = self._q_last
+        names = []
+        tol = 0.02
+        for i in range(self.n):
+            if q[i] >= r.q_max[i] - tol:
+                names.append(f"joint `{r.joint_names[i]}` at its upper limit")
+            elif q[i] <= r.q_min[i] + tol:
+                names.append(f"joint `{r.joint_names[i]}` at its lower limit")
+        res = self.last_result
+        if res is not None:
+            for rb in res.relaxed:
+                names.append(f"`{rb.name}` relaxed")
+        for w in self.tc.walls:
+            pos = r.pos[r.frame_index(w.body)]
+            margin = w.sign * (pos["xyz".index(w.axis)] - w.value)
+            if margin < 0.01:
+                names.append(f"`{w.name}` ({margin * 1000:.0f} mm)")
+        return ", ".join(names) if names else "no limit active; the goal may be out of reach"
+
+    # ------------------------------------------------------------------ the cycle
+    def step(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        measurements: Measurements | None = None,
+        t: float = 0.0,
+    ) -> Command:
+        """One control cycle (Algorithm 1). Returns the command (overwritten next call).
+
+        Args:
+            q: measured joint positions (n,), rad.
+            dq: measured joint velocities (n,), rad/s.
+            measurements: motor torques and the target estimate, when available.
+            t: time of the measurement, s.
+        """
+        t_start = _perf()
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            raise TaskRuntimeError("non-finite joint measurement")
+        r = self.robot
+        self._q_last = q
+        r.update(q, dq)
+        t_kin = _perf()
+        i = self.i_tcp
+        pos = r.pos[i]
+        R = r.rot[i]
+        if not self._started:
+            self._started = True
+            self._t0 = self._best_t = self._phase_t = t
+            self._best_err = np.inf
+            self.R_goal[:] = R
+            self.status.phase = {"reach": "reach", "grasp": "pregrasp", "track": "track"}[
+                self.action
+            ]
+        have_target = self._update_target(measurements)
+        st = self.status
+        cmd = self.command
+        if st.done:
+            pass  # goal_position keeps the last phase's goal (for the final error)
+        elif not have_target:
+            # nothing to go to yet: hold still inside the invariant set
+            self.goal[:3] = pos
+        else:
+            self._goal_for_phase()
+            self.goal[:3] = self.goal_position
+        self.goal[3:] = 0.0
+        # task state x = [p; r], R = exp(r) R_goal (see compile.families.task)
+        np.matmul(R, self.R_goal.T, out=self._Rtmp)
+        self.x[:3] = pos
+        self.x[3:] = pin.log3(self._Rtmp)
+        J = r.jac[i]
+        np.matmul(J, dq, out=self.dx)
+        err = float(np.linalg.norm(pos - self.goal[:3]))
+        if not st.done and have_target:
+            self._advance(t, err, float(np.linalg.norm(self.dx[:3])), measurements)
+            if not st.done:
+                self._goal_for_phase()
+                self.goal[:3] = self.goal_position
+        if st.done:
+            # stop where the outcome was decided: the planner brakes to standstill there
+            if not self._stop_set:
+                self._stop_set = True
+                self._stop_at[:] = pos
+            self.goal[:3] = self._stop_at
+        # Ruckig from the measured state and the acceleration last commanded
+        self._scale_speed()
+        self.otg.update(self.x, self.dx, self.ddx, self.goal)
+        self.x_ref[:] = self.otg.x_next
+        self.dx_ref[:] = self.otg.dx_next
+        tau_meas = measurements.tau if measurements is not None else None
+        if tau_meas is not None:
+            self.observer.update(dq, tau_meas, J)
+            push_force(self.force_estimate, self.push_force)
+        if self._compliance is not None:
+            self._compliance.apply(self.push_force, self.x_ref, self.dx_ref)
+        t_otg = _perf()
+        p, s = self.p, self._s
+        p[s["q"]] = q
+        p[s["dq"]] = dq
+        p[s["M"]] = r.M.ravel()
+        p[s["h"]] = r.h
+        # Friction model minus the torque of the push at the TCP (Jᵀ [f; m], the observer's
+        # wrench once its force is beyond the deadband): the feed-forward
+        # compensates a push so the arm does what the QP commands and yields only through the
+        # admittance filter (``compliant``); the torque rows (8f) see the torque the motors
+        # really need. Only a TCP force beyond the deadband is compensated, never the whole
+        # observer residual: that also holds joint-limit and contact reactions, and cancelling
+        # those drives the arm into them.
+        tc_ = self._tau_comp
+        w = self._push_wrench
+        f_est = self.force_estimate
+        norm = float(np.sqrt(f_est @ f_est))
+        # all of the wrench once the force is a push (ramped in over one more deadband width)
+        scale = min(max(norm / FORCE_DEADBAND_N - 1.0, 0.0), 1.0)
+        np.multiply(self.observer.wrench, scale, out=w)
+        np.matmul(J.T, w, out=tc_)
+        np.subtract(r.friction_torque(dq), tc_, out=tc_)
+        p[s["tau_f"]] = tc_
+        p[s["frame_pos"]] = r.pos.ravel()
+        p[s["frame_rot"]] = r.rot.ravel()
+        p[s["frame_jac"]] = r.jac.ravel()
+        p[s["frame_dJdq"]] = r.dJdq.ravel()
+        p[s["task_x"]] = self.x
+        p[s["task_x_ref"]] = self.x_ref
+        p[s["task_dx_ref"]] = self.dx_ref
+        if "target_pos" in s:
+            p[s["target_pos"]] = self._object_pos
+            vel = measurements.target_velocity if measurements is not None else None
+            p[s["target_vel"]] = vel if vel is not None and self._point_target is None else 0.0
+            p[s["target_valid"]] = 1.0 if have_target else 0.0
+        res = self.tc.qp.solve()
+        self.last_result = res
+        u = self.u
+        u[:] = res.u
+        Ts = self.Ts
+        # eq. (1): references one cycle ahead, and the feed-forward torque
+        np.multiply(dq, Ts, out=cmd.q_ref)
+        cmd.q_ref += q
+        cmd.q_ref += (0.5 * Ts * Ts) * u
+        np.multiply(u, Ts, out=cmd.dq_ref)
+        cmd.dq_ref += dq
+        np.matmul(r.M, u, out=cmd.tau_ff)
+        cmd.tau_ff += r.h
+        cmd.tau_ff += p[s["tau_f"]]
+        cmd.gripper = self._gripper
+        # task acceleration actually commanded, for the next re-plan
+        np.matmul(J, u, out=self.ddx)
+        self.ddx += r.dJdq[i]
+        if self._compliance is not None:
+            np.multiply(self.ddx, Ts, out=self._dx_next)
+            self._dx_next += self.dx
+            self._compliance.anti_windup(self._dx_next)
+        t_end = _perf()
+        tm = self.timings
+        tm[0] = t_kin - t_start
+        tm[1] = t_otg - t_kin
+        tm[2] = res.t_data_ns
+        tm[3] = res.t_stage1_ns
+        tm[4] = res.t_stage2_ns
+        tm[5] = t_end - t_start
+        return cmd
+
+    def _scale_speed(self) -> None:
+        """Ruckig's per-axis speed bounds and synchronisation for this cycle.
+
+        Normally: phase-synchronised axes with speed bounds along the remaining displacement,
+        so the TCP moves on a straight line and its *speed* (not each axis) respects
+        ``speed <=``. While a push is felt (:attr:`push_force` non-zero): each axis planned
+        alone with the full bound per axis, as the QP's rows (8g) bound it; a synchronised
+        plan would slow, or even send away, the axes the push does not act on to match the
+        pushed one (measured against a wall).
+        """
+        v = self._v_max
+        pushed = self._pushed()
+        self.otg.set_synchronized(not pushed)
+        d = self.goal[:3] - self.x[:3]
+        norm = float(np.sqrt(d @ d))
+        if not pushed and norm > 1e-4:
+            np.abs(d, out=v[:3])
+            v[:3] *= self._v_lin / norm
+            np.maximum(v[:3], 0.05 * self._v_lin, out=v[:3])
+        else:
+            v[:3] = self._v_lin
+        self.otg.set_limits(v_max=v)

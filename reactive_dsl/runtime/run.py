@@ -1,0 +1,303 @@
+"""Run a program in the bundled MuJoCo world (or a user's scene) through the embedding API.
+
+The loop is exactly what a user's own loop does with a real arm: measure, perceive, call
+:meth:`Interpreter.step`, send the command. Everything it records for the report that is not
+the controller's belief (true TCP/elbow positions, the target's true projection, pushes) is
+read from the simulator.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from reactive_dsl.compile import CompileOptions
+from reactive_dsl.runtime.interpreter import Interpreter, Measurements
+from reactive_dsl.runtime.summary import RelaxedRows, Stats, Summary
+from reactive_dsl.runtime.trace import PHASES, Trace
+
+SETTLE_AFTER_DONE_S = 0.5  # keep simulating briefly after the outcome, to see the arm stop
+STATUS_CODE = {"optimal": 0, "relaxed": 1, "fallback": 2}
+VIOLATION_TOL = 1e-6
+ACTIVE_TOL = 1e-6  # a row is active when A u is this close (relative) to a bound
+
+
+@dataclass
+class RunConfig:
+    """Options of one simulated run (the CLI's ``rtask run`` flags)."""
+
+    scenario: str = "nominal"
+    robust: bool | None = None
+    backend: str = "daqp"
+    seed: int = 0
+    duration: float | None = None
+    perception: str = "camera"  # "camera" or "truth"
+    second_stage: bool = True
+    camera_latency_s: float = 0.05
+    truth_noise_px: float = 1.0
+
+
+@dataclass
+class RunResult:
+    summary: Summary
+    trace: Trace
+    interpreter: Interpreter
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def _stats_us(ns: np.ndarray) -> Stats:
+    us = np.asarray(ns, dtype=float) / 1000.0
+    if us.size == 0:
+        return Stats(mean=0.0, p50=0.0, p99=0.0, max=0.0)
+    return Stats(
+        mean=float(us.mean()),
+        p50=float(np.percentile(us, 50)),
+        p99=float(np.percentile(us, 99)),
+        max=float(us.max()),
+    )
+
+
+def run_program(
+    program: Any,
+    config: RunConfig | None = None,
+    *,
+    robot: Any = None,
+    sim: Any = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """Run ``program`` in the simulator until its outcome (or the duration) and summarise.
+
+    Args:
+        program: a typed program.
+        config: run options.
+        robot: the controller's model (default: the bundled arm).
+        sim: a :class:`~reactive_dsl.sim.Sim` (default: the bundled scene with the scenario).
+        progress: called with the simulated time and the run's length now and then.
+    """
+    from reactive_dsl.robot import Robot
+    from reactive_dsl.runtime.perception_loop import make_perception
+    from reactive_dsl.sim import Sim, load_scenario
+
+    cfg = config or RunConfig()
+    robot = robot or Robot.bundled()
+    scenario = load_scenario(cfg.scenario)
+    if sim is None:
+        sim = Sim(
+            scenario=scenario,
+            seed=cfg.seed,
+            camera=cfg.perception == "camera",
+            camera_latency_s=cfg.camera_latency_s,
+        )
+    opts = CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
+    interp = Interpreter(program, robot, opts)
+    tc = interp.tc
+    target_name = interp.target_name
+    if target_name == "object":
+        target_name = sim.designated_object
+    perception = None
+    if target_name is not None:
+        perception = make_perception(cfg.perception, sim, robot, target_name, cfg)
+    duration = cfg.duration if cfg.duration is not None else tc.timeout + 2.0
+    capacity = int(np.ceil(duration / sim.dt)) + 2
+    walls = [(w.body, "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
+    n_rows = tc.qp.m
+    trace = Trace(capacity, robot.n, n_rows, len(walls))
+    cam_spec = robot.camera
+    kv = tc.keep_visible
+    meas = sim.reset()
+    m = Measurements()
+    done_at = None
+    wall_time = time.perf_counter()
+    cols = trace.cols
+    while trace.k < capacity - 1:
+        t = meas.t
+        if perception is not None:
+            perception.update(t, m)
+        m.tau = meas.tau
+        m.gripper = meas.gripper
+        cmd = interp.step(meas.q, meas.dq, m, t)
+        k = trace.k
+        res = interp.last_result
+        cols["t"][k] = t
+        cols["q"][k] = meas.q
+        cols["dq"][k] = meas.dq
+        cols["tau"][k] = meas.tau
+        cols["q_ref"][k] = cmd.q_ref
+        cols["dq_ref"][k] = cmd.dq_ref
+        cols["tau_ff"][k] = cmd.tau_ff
+        cols["u"][k] = interp.u
+        cols["x"][k] = interp.x
+        cols["x_ref"][k] = interp.x_ref
+        cols["dx_ref"][k] = interp.dx_ref
+        cols["goal"][k] = interp.goal_position
+        if m.target_valid and m.target_position is not None:
+            cols["target_est"][k] = m.target_position
+        cols["timings_ns"][k] = interp.timings
+        cols["status"][k] = STATUS_CODE[res.status]
+        cols["slack"][k] = res.slack
+        ax, lb, ub = tc.qp.row_activity()
+        with np.errstate(invalid="ignore"):  # infinite bounds are never active
+            cols["active"][k] = (ax <= lb + ACTIVE_TOL * (1 + np.abs(lb))) | (
+                ax >= ub - ACTIVE_TOL * (1 + np.abs(ub))
+            )
+        cols["phase"][k] = PHASES.index(cmd.status.phase)
+        cols["gripper"][k] = cmd.gripper
+        if interp.force_estimate is not None:
+            cols["force_est"][k] = interp.force_estimate
+        # ground truth from the simulator
+        tcp = sim.site_position("tcp")
+        cols["tcp_true"][k] = tcp
+        cols["elbow_true"][k] = sim.site_position("elbow")
+        if target_name is not None:
+            obj = sim.body_position(target_name)
+            cols["object_true"][k] = obj
+        for j, (body, axis, sign, value) in enumerate(walls):
+            cols["wall_margin"][k, j] = sign * (sim.site_position(body)[axis] - value)
+        if kv is not None and target_name is not None:
+            cam_pos, cam_rot = sim.camera_pose()
+            c = cam_rot.T @ (obj - cam_pos)
+            if c[2] > 1e-6:
+                fu = cam_spec.focal_px * c[0] / c[2] + cam_spec.cu
+                fv = cam_spec.focal_px * c[1] / c[2] + cam_spec.cv
+                cols["feature_true"][k] = (fu, fv)
+                cols["feature_margin"][k] = min(
+                    fu, cam_spec.width - 1 - fu, fv, cam_spec.height - 1 - fv
+                )
+            else:
+                cols["feature_margin"][k] = -np.inf
+        cols["push"][k] = sim.push_force()
+        trace.k += 1
+        if cmd.status.done and done_at is None:
+            done_at = t
+        if done_at is not None and t - done_at >= SETTLE_AFTER_DONE_S:
+            break
+        if progress is not None and k % 50 == 0:
+            progress(t, duration)
+        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    wall_time = time.perf_counter() - wall_time
+    status = interp.status
+    if not status.done:
+        outcome, message = "timeout", f"no outcome within the {duration:g} s run"
+    else:
+        outcome, message = status.outcome, status.message
+    if outcome == "grasped" and target_name is not None and not sim.object_held(target_name):
+        outcome, message = "fault", f"the gripper closed but `{target_name}` is not held"
+    summary = summarise(trace, interp, sim, outcome, message, cfg, program, target_name is not None)
+    meta = {"wall_time_s": wall_time}
+    return RunResult(summary=summary, trace=trace, interpreter=interp, meta=meta)
+
+
+def summarise(
+    trace: Trace,
+    interp: Interpreter,
+    sim: Any,
+    outcome: str,
+    message: str,
+    cfg: RunConfig,
+    program: Any,
+    has_object: bool,
+) -> Summary:
+    """Summary keys of DESIGN.md, computed from the trace's ground-truth columns."""
+    robot = interp.robot
+    tc = interp.tc
+    q = trace["q"]
+    tau = trace["tau"]
+    joint_viol = int(
+        np.count_nonzero(
+            np.any(
+                (q > robot.q_max + VIOLATION_TOL)
+                | (q < robot.q_min - VIOLATION_TOL)
+                | (np.abs(trace["dq"]) > robot.dq_max + 1e-3),
+                axis=1,
+            )
+        )
+    )
+    torque_viol = int(np.count_nonzero(np.any(np.abs(tau) > robot.tau_max + 1e-6, axis=1)))
+    wm = trace["wall_margin"]
+    wall_min = float(wm.min()) if wm.size else None
+    fm = trace["feature_margin"]
+    if tc.keep_visible is not None and has_object and fm.size:
+        finite = fm[~np.isnan(fm)]
+        vis_min = float(finite.min()) if finite.size else None
+        outside = int(np.count_nonzero(~(fm >= 0.0)))
+    else:
+        vis_min, outside = None, 0
+    timings = trace["timings_ns"]
+    qp_ns = timings[:, 2] + timings[:, 3] + timings[:, 4]
+    status = trace["status"]
+    goal = trace["goal"]
+    tcp = trace["tcp_true"]
+    final_err = float(np.linalg.norm(tcp[-1] - goal[-1])) if len(tcp) else float("nan")
+    relaxed = []
+    slack = trace["slack"]
+    for lay in tc.qp.blocks:
+        if lay.hard:
+            continue
+        s = slack[:, lay.start : lay.stop]
+        if s.size == 0:
+            continue
+        per_cycle = s.max(axis=1)
+        cycles = int(np.count_nonzero(per_cycle > 1e-9))
+        if cycles:
+            fam = lay.tag
+            span = getattr(fam, "span", None)
+            relaxed.append(
+                RelaxedRows(
+                    name=lay.name,
+                    source=getattr(fam, "source", ""),
+                    line=getattr(span, "line", None),
+                    column=getattr(span, "column", None),
+                    cycles=cycles,
+                    max_slack=float(per_cycle.max()),
+                )
+            )
+    hard_ok = joint_viol == 0 and torque_viol == 0 and (wall_min is None or wall_min >= -1e-3)
+    success = outcome in ("reached", "grasped") or (
+        outcome == "timeout" and program.instruction.action == "track"
+    )
+    return Summary(
+        success=bool(success and hard_ok),
+        outcome=outcome,
+        robust=tc.robust,
+        cycles=trace.k,
+        sim_time_s=float(trace.k * sim.dt),
+        final_position_error_m=final_err,
+        cycle_us=_stats_us(timings[:, 5]),
+        qp_us=_stats_us(qp_ns),
+        qp_infeasible_cycles=int(np.count_nonzero(status > 0)),
+        wall_min_margin_m=wall_min,
+        visibility_min_margin_px=vis_min,
+        frames_target_outside=outside,
+        joint_limit_violations=joint_viol,
+        torque_limit_violations=torque_viol,
+        max_push_N=float(sim.max_push_N),
+        message=message,
+        program=program.source.strip(),
+        scenario=cfg.scenario,
+        backend=cfg.backend,
+        perception=cfg.perception,
+        seed=cfg.seed,
+        relaxed=relaxed,
+        fallback_cycles=int(np.count_nonzero(status == 2)),
+    )
+
+
+def write_outputs(result: RunResult, out: Path) -> None:
+    """``summary.json`` and ``trace.npz`` into ``out`` (created)."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(result.summary.model_dump(), indent=2) + "\n")
+    tc = result.interpreter.tc
+    meta = {
+        "row_names": np.array([lay.name for lay in tc.qp.blocks]),
+        "row_start": np.array([lay.start for lay in tc.qp.blocks]),
+        "row_stop": np.array([lay.stop for lay in tc.qp.blocks]),
+        "joint_names": np.array(list(result.interpreter.robot.joint_names)),
+        "wall_names": np.array([w.name for w in tc.walls]),
+    }
+    result.trace.save(out / "trace.npz", meta)

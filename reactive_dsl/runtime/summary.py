@@ -1,0 +1,56 @@
+"""``summary.json``: the run's outcome in the keys DESIGN.md fixes (extend, never rename)."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict
+
+
+class Stats(BaseModel):
+    """Wall-time statistics, µs."""
+
+    mean: float
+    p50: float
+    p99: float
+    max: float
+
+
+class RelaxedRows(BaseModel):
+    """A constraint the QP had to relax, with the DSL text and span that produced it."""
+
+    name: str
+    source: str
+    line: int | None
+    column: int | None
+    cycles: int
+    max_slack: float
+
+
+class Summary(BaseModel):
+    """Keys fixed by DESIGN.md first; the rest are extensions."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    success: bool
+    outcome: str
+    robust: bool
+    cycles: int
+    sim_time_s: float
+    final_position_error_m: float
+    cycle_us: Stats
+    qp_us: Stats
+    qp_infeasible_cycles: int
+    wall_min_margin_m: float | None
+    visibility_min_margin_px: float | None
+    frames_target_outside: int
+    joint_limit_violations: int
+    torque_limit_violations: int
+    max_push_N: float  # noqa: N815 (the contract's key)
+    # extensions
+    message: str = ""
+    program: str = ""
+    scenario: str = ""
+    backend: str = ""
+    perception: str = ""
+    seed: int = 0
+    relaxed: list[RelaxedRows] = []
+    fallback_cycles: int = 0
