@@ -70,10 +70,21 @@ class Admittance:
         dx_ref += self.dx
 
     def anti_windup(self, dx_next: np.ndarray, dx_ref_plan: np.ndarray) -> None:
-        """Reset ``Δẋ_{k+1} = ẋ_{k+1} − ẋ^ref_{k+1}`` from the commanded next velocity.
+        """Limit ``Δẋ_{k+1}`` to the deviation the robot really makes, ``ẋ_{k+1} − ẋ^ref_{k+1}``.
+
+        Per axis, ``Δẋ`` is moved towards the achieved deviation but never past zero or beyond
+        its own value: it shrinks when constraints stop the TCP (the section 4.2 reset), and a
+        tracking error in an axis the filter does not drive creates no deviation there. (The
+        literal reset ``Δẋ = ẋ_{k+1} − ẋ^ref_{k+1}`` on every axis fed such errors back into the
+        reference: measured, it let the TCP drift at the velocity bound under a push.)
 
         Args:
             dx_next: Task velocity the QP's solution gives at ``k+1`` (eq. (5)), ``(dim,)``.
             dx_ref_plan: The planner's ``ẋ^ref_{k+1}`` *before* the filter shifted it.
         """
-        np.subtract(dx_next, dx_ref_plan, out=self.dx)
+        achieved = self._step
+        np.subtract(dx_next, dx_ref_plan, out=achieved)
+        d = self.dx
+        lo = np.minimum(d, 0.0)
+        hi = np.maximum(d, 0.0)
+        np.clip(achieved, lo, hi, out=d)

@@ -173,6 +173,16 @@ class TaskOTG:
         self.message = why
         self._planned = False
 
+    def set_synchronized(self, synchronized: bool) -> None:
+        """Phase-synchronise the axes (a straight line from rest) or plan each axis alone.
+
+        Phase synchronisation falls back to time synchronisation when the state is not on the
+        line to the target (after a push, or a moved target); a time-synchronised plan can send
+        an axis *away* from its target to last as long as the slowest axis (measured under a
+        push against a wall). Planning each axis alone never does that.
+        """
+        self._inp.synchronization = Synchronization.Phase if synchronized else Synchronization.No
+
     @property
     def ok(self) -> bool:
         """True when the last update produced a plan."""

@@ -44,6 +44,12 @@ def test_anti_windup_resets_to_what_the_robot_was_commanded() -> None:
     # the wall stops the TCP: the QP's next velocity is zero although the plan wanted 0.05
     adm.anti_windup(np.zeros(3), np.array([0.0, 0.05, 0.0]))
     np.testing.assert_allclose(adm.dx, [0.0, -0.05, 0.0])
+    # a tracking error in an axis the filter does not drive creates no deviation there
+    adm.anti_windup(np.array([0.2, -0.05, 0.0]), np.array([0.1, 0.0, 0.0]))
+    np.testing.assert_allclose(adm.dx, [0.0, -0.05, 0.0])
+    # and the filter never grows beyond its own state
+    adm.anti_windup(np.array([0.0, -1.0, 0.0]), np.zeros(3))
+    np.testing.assert_allclose(adm.dx, [0.0, -0.05, 0.0])
 
 
 def test_free_filter_decays_back_to_rest() -> None:

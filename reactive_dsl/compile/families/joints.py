@@ -17,14 +17,28 @@ from reactive_dsl.control.qp import RowBlock
 class JointInvariantBounds(Family):
     """Box ``u_inf(q, dq) <= u <= u_sup(q, dq)`` of eq. (3): braking is always possible."""
 
+    #: The set is built for limits this much inside the robot's (rad, and a share of q̇_max),
+    #: so that the servo's tracking error (measured: ~0.01 mrad, ~0.01 rad/s) never reaches
+    #: the real limits, which the summary counts as violations.
+    position_margin: float = 1e-3
+    velocity_margin: float = 0.01
+
     def box(self, ctx: CompileContext) -> tuple[ca.SX, ca.SX]:
         r = ctx.robot
+        q_min = np.asarray(r.q_min, dtype=float) + self.position_margin
+        q_max = np.asarray(r.q_max, dtype=float) - self.position_margin
+        dq_max = np.asarray(r.dq_max, dtype=float) * (1.0 - self.velocity_margin)
         return invariance.invariant_accel_bounds(
-            ctx.q, ctx.dq, r.q_min, r.q_max, r.dq_max, r.ddq_max, ctx.Ts
+            ctx.q, ctx.dq, q_min, q_max, dq_max, r.ddq_max, ctx.Ts
         )
 
     def parameters(self) -> dict:
-        return {"joints": "all", "limits": "q, dq, ddq from the robot model"}
+        return {
+            "joints": "all",
+            "limits": "q, dq, ddq from the robot model",
+            "position_margin_rad": self.position_margin,
+            "velocity_margin_share": self.velocity_margin,
+        }
 
 
 @dataclass(eq=False)

@@ -108,11 +108,21 @@ class TaskAccelBounds(Family):
 class MinJointVelocity(Family):
     """Stage 2 (12): minimise ``‖q̇_{k+1}‖²_W``, ``W = diag(q̇_max⁻²)``, keeping ``J u = J u⁰``.
 
-    ``Q_u = Ts² W`` and ``g_u = Ts W q̇``; scaled by ``1/Ts²``.
+    ``Q_u = Ts² W`` and ``g_u = Ts W q̇`` (paper), plus ``(n_b − 1) Ts² W`` so that a
+    null-space velocity is braked over ``n_b`` cycles instead of one; scaled by ``1/Ts²``.
     """
+
+    #: Cycles over which stage 2 removes a null-space velocity (1 = the paper's dead-beat
+    #: ``min ‖q̇_{k+1}‖²_W``). Measured on the bundled arm: dead-beat braking through the axis
+    #: servos rings in the null space (±0.2 rad/s at rest near the joint limits); spreading
+    #: it over 10 cycles (40 ms) adds ``(n_b − 1) Ts² uᵀWu`` to (12) and does not.
+    brake_cycles: float = 10.0
 
     def cost(self, ctx: CompileContext) -> tuple[ca.SX, ca.SX]:
         w = 1.0 / np.asarray(ctx.robot.dq_max, dtype=float) ** 2
-        H2 = ca.SX(np.diag(w))
+        H2 = ca.SX(np.diag(self.brake_cycles * w))
         g2 = ca.SX(w) * ctx.dq / ctx.Ts
         return H2, g2
+
+    def parameters(self) -> dict:
+        return {"W": "diag(dq_max^-2)", "brake_cycles": self.brake_cycles}
