@@ -185,7 +185,8 @@ def repeat(rng: random.Random, text: str) -> str:
     toks = _tokens(text)
     i = rng.randrange(len(toks) or 1)
     piece = "".join(toks[i : i + rng.randrange(1, 8)]) or " "
-    return "".join(toks[:i]) + piece * rng.choice([2, 50, 300, 1000]) + "".join(toks[i:])
+    copies = min(rng.choice([2, 50, 300, 1000]), (1 << 20) // len(piece) + 1)  # about 1 MB at most
+    return "".join(toks[:i]) + piece * copies + "".join(toks[i:])
 
 
 def megabyte(rng: random.Random, text: str) -> str:
@@ -274,7 +275,7 @@ def mutant(rng: random.Random) -> bytes:
     for _ in range(rng.choice([1, 1, 2, 3, 4])):
         mutation = rng.choice(RARE_MUTATIONS if rng.random() < 0.02 else TEXT_MUTATIONS)
         text = mutation(rng, text)
-        if len(text) > 1 << 20:
+        if len(text) >= 1 << 20:
             break  # megabyte inputs are the largest; stacking more onto them adds nothing
     data = text.encode("utf-8")
     if rng.random() < 0.3:
