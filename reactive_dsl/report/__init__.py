@@ -1,0 +1,10 @@
+"""Report layer: figures, the replay video and ``rtask explain`` data for a compiled program.
+
+Everything here runs after a run (from its trace), never inside the control loop, so it cannot
+change the controller's measured timings.
+"""
+
+from reactive_dsl.report.inputs import JointLimits, PlotInputs, Preview, WallLine, plot_inputs
+from reactive_dsl.report.plots import write_plots
+
+__all__ = ["JointLimits", "PlotInputs", "Preview", "WallLine", "plot_inputs", "write_plots"]
