@@ -15,6 +15,6 @@ _os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
 
-from reactive_dsl.errors import ReactiveDSLError  # noqa: E402
+from reactive_dsl.errors import ReactiveDSLError
 
 __all__ = ["ReactiveDSLError", "__version__"]

@@ -232,10 +232,13 @@ def main() -> None:
     app()
 
 
-if __name__ == "__main__":
-    main()
-
-
 # Commands defined in their own modules register themselves on ``app`` (import last: they
 # import this module's helpers).
 from reactive_dsl import cli_run as _cli_run  # noqa: E402, F401
+
+if __name__ == "__main__":
+    # `python -m reactive_dsl.cli`: run the package module's app, on which the commands of
+    # other modules registered (this file runs here as a second module, `__main__`).
+    from reactive_dsl.cli import main as _main
+
+    _main()

@@ -27,6 +27,9 @@ GRIPPER_CLOSE_S = 0.6  # time given to the gripper to close before lifting
 SETTLE_SPEED_M_S = 0.01  # the TCP counts as arrived below this speed (and within tolerance)
 STALL_S = 1.5  # no progress for this long, away from the goal: the task is infeasible
 TASK_DIM = 6
+#: `grasp` phases after the pre-grasp pose: the object is too close to the camera to be kept in
+#: view or re-measured; the last estimate is used and `keep_visible` rows are off.
+BLIND_PHASES = ("approach", "close", "lift")
 # Ruckig plans with 90 % of the task acceleration bound (8h), so the QP keeps some authority to
 # correct the small tracking errors it re-plans from, and with a jerk bound of 100 x the
 # acceleration bound (full acceleration within 10 ms). A jerk bound of 10 x made the
@@ -193,6 +196,26 @@ class Interpreter:
         if self._compliance is not None:
             self._compliance.reset()
 
+    def _set_goal_orientation(self, R: np.ndarray) -> None:
+        """Orientation the task converges to, from the TCP's start orientation ``R``.
+
+        A point target keeps the start orientation. A scene object is approached from above,
+        as a grasp needs: the TCP's approach axis (z) points straight down and its x axis is
+        the start x axis made horizontal (no yaw change), so the eye-in-hand camera looks down
+        at the object at the goal.
+        """
+        if self._point_target is not None:
+            self.R_goal[:] = R
+            return
+        z = np.array([0.0, 0.0, -1.0])
+        x = R[:, 0] - (R[:, 0] @ z) * z
+        if np.linalg.norm(x) < 1e-6:  # start x axis vertical: use the start y axis instead
+            x = np.cross(R[:, 1], z)
+        x /= np.linalg.norm(x)
+        self.R_goal[:, 0] = x
+        self.R_goal[:, 1] = np.cross(z, x)
+        self.R_goal[:, 2] = z
+
     def set_target(self, position: np.ndarray) -> None:
         """Move a point target (``reach [x, y, z]``) while running; the next cycle re-plans.
 
@@ -219,7 +242,7 @@ class Interpreter:
             return True
         if m is not None and m.target_valid and m.target_position is not None:
             # once grasped the object moves with the hand: keep the last pre-grasp estimate
-            if self.status.phase not in ("close", "lift"):
+            if self.status.phase not in BLIND_PHASES:
                 self._object_pos[:] = m.target_position
             self._have_object = True
         return self._have_object
@@ -245,7 +268,7 @@ class Interpreter:
         tc = self.tc
         elapsed = t - self._t0
         lost = m is not None and m.target_lost and self._point_target is None
-        if lost and st.phase not in ("close", "lift"):
+        if lost and st.phase not in BLIND_PHASES:
             self._finish("lost_target", f"`{self.target_name}` was lost by the camera")
             return
         arrived = err <= tc.tolerance and speed <= SETTLE_SPEED_M_S
@@ -267,6 +290,7 @@ class Interpreter:
                 self._set_phase("close", t)
         if st.phase == "close" and t - self._phase_t >= GRIPPER_CLOSE_S:
             self._set_phase("lift", t)
+            return  # `arrived` was measured against the closing pose, not the lifted one
         if st.phase == "lift" and arrived:
             self._finish("grasped", "gripper closed and object lifted")
             return
@@ -338,7 +362,7 @@ class Interpreter:
             self._started = True
             self._t0 = self._best_t = self._phase_t = t
             self._best_err = np.inf
-            self.R_goal[:] = R
+            self._set_goal_orientation(R)
             self.status.phase = {"reach": "reach", "grasp": "pregrasp", "track": "track"}[
                 self.action
             ]
@@ -366,6 +390,9 @@ class Interpreter:
             if not st.done:
                 self._goal_for_phase()
                 self.goal[:3] = self.goal_position
+        elif not st.done and measurements is not None and measurements.target_lost:
+            # never seen within the grace period: say so rather than invent a position
+            self._finish("lost_target", f"`{self.target_name}` was never seen by the camera")
         if st.done:
             # stop where the outcome was decided: the planner brakes to standstill there
             if not self._stop_set:
@@ -417,7 +444,11 @@ class Interpreter:
             p[s["target_pos"]] = self._object_pos
             vel = measurements.target_velocity if measurements is not None else None
             p[s["target_vel"]] = vel if vel is not None and self._point_target is None else 0.0
-            p[s["target_valid"]] = 1.0 if have_target else 0.0
+            # keep_visible holds until the pre-grasp pose: from there the camera is too close
+            # to the object to keep it inside the image, and the last approach is blind
+            blind = self.status.phase in BLIND_PHASES or self._gripper > 0.0  # (held: done)
+            seen = have_target and not blind
+            p[s["target_valid"]] = 1.0 if seen else 0.0
         res = self.tc.qp.solve()
         self.last_result = res
         u = self.u

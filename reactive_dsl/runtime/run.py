@@ -41,6 +41,8 @@ class RunConfig:
     second_stage: bool = True
     camera_latency_s: float = 0.05
     truth_noise_px: float = 1.0
+    q0: tuple[float, ...] | None = None  # arm start (default: the scene's `home` keyframe)
+    placements: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
 
 @dataclass
@@ -93,6 +95,7 @@ def run_program(
             seed=cfg.seed,
             camera=cfg.perception == "camera",
             camera_latency_s=cfg.camera_latency_s,
+            placements=cfg.placements,
         )
     opts = CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
     interp = Interpreter(program, robot, opts)
@@ -110,7 +113,8 @@ def run_program(
     trace = Trace(capacity, robot.n, n_rows, len(walls))
     cam_spec = robot.camera
     kv = tc.keep_visible
-    meas = sim.reset()
+    kv_slice = tc.slices.get("target_valid") if kv is not None else None
+    meas = sim.reset(cfg.q0)
     m = Measurements()
     done_at = None
     wall_time = time.perf_counter()
@@ -159,7 +163,7 @@ def run_program(
             cols["object_true"][k] = obj
         for j, (body, axis, sign, value) in enumerate(walls):
             cols["wall_margin"][k, j] = sign * (sim.site_position(body)[axis] - value)
-        if kv is not None and target_name is not None:
+        if cam_spec is not None and target_name is not None:
             cam_pos, cam_rot = sim.camera_pose()
             c = cam_rot.T @ (obj - cam_pos)
             if c[2] > 1e-6:
@@ -171,6 +175,8 @@ def run_program(
                 )
             else:
                 cols["feature_margin"][k] = -np.inf
+        if kv_slice is not None:
+            cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
         cols["push"][k] = sim.push_force()
         trace.k += 1
         if cmd.status.done and done_at is None:
@@ -221,7 +227,9 @@ def summarise(
     torque_viol = int(np.count_nonzero(np.any(np.abs(tau) > robot.tau_max + 1e-6, axis=1)))
     wm = trace["wall_margin"]
     wall_min = float(wm.min()) if wm.size else None
-    fm = trace["feature_margin"]
+    # visibility is judged while `keep_visible` is in force (for `grasp`: until the pre-grasp
+    # pose; the last approach is blind by design)
+    fm = trace["feature_margin"][trace["visibility_on"]]
     if tc.keep_visible is not None and has_object and fm.size:
         finite = fm[~np.isnan(fm)]
         vis_min = float(finite.min()) if finite.size else None

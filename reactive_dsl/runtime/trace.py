@@ -40,6 +40,7 @@ class Trace:
             "wall_margin": np.zeros((c, n_walls)),
             "feature_true": np.full((c, 2), np.nan),
             "feature_margin": np.full(c, np.nan),
+            "visibility_on": np.zeros(c, dtype=bool),  # keep_visible rows in force
             "push": np.zeros((c, 3)),
             "force_est": np.zeros((c, 3)),
             "timings_ns": np.zeros((c, 6)),

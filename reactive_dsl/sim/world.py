@@ -201,6 +201,8 @@ class Sim:
         dq_noise_std: Standard deviation of the Gaussian noise on measured ``dq``, rad/s.
         kp: Servo stiffness per arm joint, N m/rad (default: the scene's ``biasprm``).
         kd: Servo damping per arm joint, N m s/rad (default: the scene's ``biasprm``).
+        placements: Start positions (world, m) of free bodies, e.g. ``{"orange": (0.45,
+            0.25, 0.04)}``, applied by every :meth:`reset` instead of the keyframe's.
 
     Raises:
         RobotModelError: The scene cannot be loaded or has no usable arm servos.
@@ -233,6 +235,7 @@ class Sim:
         *,
         kp: ArrayLike | None = None,
         kd: ArrayLike | None = None,
+        placements: dict[str, ArrayLike] | None = None,
     ) -> None:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
@@ -279,6 +282,17 @@ class Sim:
                     f"the scene has no body '{p.body}' (bodies: {shown})"
                 )
         self._pushes = _Pushes(self.scenario, bodies)
+        self._placements: list[tuple[int, FloatArray]] = []
+        for name, pos in (placements or {}).items():
+            xyz = np.asarray(pos, dtype=float)
+            if name not in bodies:
+                raise ScenarioError(f"cannot place `{name}`: the scene has no such body")
+            j = int(m.body_jntadr[bodies[name]])
+            if j < 0 or m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE:
+                raise ScenarioError(f"cannot place `{name}`: it is not a free body")
+            if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
+                raise ScenarioError(f"placement of `{name}` must be 3 finite numbers (m)")
+            self._placements.append((int(m.jnt_qposadr[j]), xyz))
         self.max_push_N = float(self.scenario.max_push_N)
 
         # Views into MjData (valid for the lifetime of ``data``) and preallocated buffers.
@@ -468,6 +482,8 @@ class Sim:
             mj.mj_resetDataKeyframe(m, d, key)
         else:
             mj.mj_resetData(m, d)
+        for adr, pos in self._placements:
+            d.qpos[adr : adr + 3] = pos
         if q0 is not None:
             q0 = np.asarray(q0, dtype=float)
             if q0.shape != (self.n,) or not np.all(np.isfinite(q0)):
