@@ -74,11 +74,31 @@ def outcome_table(summary) -> Table:
     return t
 
 
+def _write_report(program, cfg, result, out: Path, video: bool) -> None:
+    """Figures and the replay video, after the run (they never touch the controller's timing)."""
+    from reactive_dsl.report import write_report
+
+    columns = (TextColumn("[bold]writing {task.description}"), BarColumn())
+    with Progress(*columns, console=stderr, transient=True) as bar:
+        task = bar.add_task("plots", total=None)
+
+        def progress(what: str, done: float, total: float | None) -> None:
+            bar.update(task, description=what, completed=done, total=total)
+
+        files = write_report(program, cfg, result, out, video=video, progress=progress)
+    stdout.print(Text(f"wrote {len(files.plots)} figures to {out / 'plots'}"))
+    if files.video is not None:
+        stdout.print(Text(f"wrote {files.video.path} ({files.video.frames} frames)"))
+    elif files.video_error is not None:
+        stderr.print(Text(f"video: not rendered: {files.video_error}", style="yellow"))
+
+
 @app.command("run")
 def run_cmd(
     file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
     out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="Write summary.json and trace.npz here.")
+        Path | None,
+        typer.Option("--out", "-o", help="Write summary.json, trace.npz, plots/ and run.mp4 here."),
     ] = None,
     scenario: Annotated[
         str, typer.Option("--scenario", help="Built-in `nominal` or `push`, or a TOML file.")
@@ -151,6 +171,5 @@ def run_cmd(
     if out is not None:
         write_outputs(result, out)
         stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
-    if not no_video and out is not None:
-        stdout.print(Text("video: not rendered (not built yet; use --no-video to silence this)"))
+        _write_report(program, cfg, result, out, video=not no_video)
     raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)
