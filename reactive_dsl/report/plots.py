@@ -191,6 +191,8 @@ def plot_feature(trace: Trace, summary: dict[str, Any], path: Path, inp: PlotInp
         return _save(fig, path)
     size = inp.image_size
     push = _col(trace, "push")
+    on = _col(trace, "visibility_on")
+    on = on.astype(bool) if on is not None and len(on) == len(t) else None
     for i, (ax, name) in enumerate(zip(axes[:, 0], ("u (column)", "v (row)"), strict=True)):
         ax.plot(t, ft[:, i], color="tab:blue", label="true projection")
         if size is not None:
@@ -203,16 +205,21 @@ def plot_feature(trace: Trace, summary: dict[str, Any], path: Path, inp: PlotInp
                 m = inp.margin_px
                 ax.axhline(m, color="tab:green", ls="--", lw=1, label=f"margin {m:g} px")
                 ax.axhline(border - m, color="tab:green", ls="--", lw=1)
-            lo = min(-0.1 * border, np.nanmin(ft[:, i]) - 10)
-            hi = max(1.1 * border, np.nanmax(ft[:, i]) + 10)
+            # a projection far outside (or behind the lens) would squash the image range
+            lo = max(min(-0.1 * border, np.nanmin(ft[:, i]) - 10), -border)
+            hi = min(max(1.1 * border, np.nanmax(ft[:, i]) + 10), 2 * border)
             ax.set_ylim(lo, hi)
         _shade_pushes(ax, t, push)
+        if on is not None and on.any() and not on.all():
+            for j, (start, width) in enumerate(_runs(t, ~on)):
+                ax.axvspan(start, start + width, color="0.6", alpha=0.25, lw=0, hatch="//",
+                           label="keep_visible not in force" if j == 0 else None)  # fmt: skip
         ax.set_ylabel(f"{name} (px)")
         if i == 1:  # image rows grow downwards
             ax.invert_yaxis()
     fm = _col(trace, "feature_margin")
     if fm is not None:
-        out = ~(fm >= 0.0)
+        out = ~(fm >= 0.0) & (on if on is not None and on.any() else True)
         if out.any():
             for i in range(2):
                 axes[i, 0].plot(t[out], ft[out, i], ".", color="tab:red", ms=3,

@@ -450,8 +450,9 @@ def _overlay_eye(cv2, img, rp: _Replay, trace, k, walls, lo, hi, margin, scale, 
         ft = np.asarray(trace["feature_true"][k], dtype=float)
         if np.all(np.isfinite(ft)):
             _mark_feature(cv2, img, ft * scale, _TRUE_BGR, cross=True)
-            fm = trace.get("feature_margin")
-            if fm is not None and not fm[k] >= 0.0:
+            fm, on = trace.get("feature_margin"), trace.get("visibility_on")
+            in_force = on is None or not np.any(on) or bool(on[k])
+            if fm is not None and not fm[k] >= 0.0 and in_force:
                 _label(cv2, img, "target outside the image", (10, 48), (80, 80, 255))
     _label(cv2, img, "eye-in-hand camera", (10, img.shape[0] - 12))
     if has.get("feature_true") or has.get("target_est"):
