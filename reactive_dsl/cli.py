@@ -166,9 +166,16 @@ def check_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
     raise typer.Exit(EXIT_BAD_INPUT if bad else EXIT_OK)
 
 
+def _bundled_facts():
+    """The bundled robot and scene for the robot-aware rules (loaded on first use)."""
+    from reactive_dsl.robot.facts import scene_facts
+
+    return scene_facts()
+
+
 @app.command("lint")
 def lint_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
-    """Check programs, then run the robot-independent lint rules (exit 1 on lint errors)."""
+    """Check programs, then lint them against the bundled robot and scene (exit 1 on errors)."""
     results: list[tuple[Source, list[Diagnostic]]] = []
     bad_input = failed = False
     for src in map(read_source, files):
@@ -176,7 +183,7 @@ def lint_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
         if program is None:
             bad_input = True
         else:
-            diagnostics = diagnostics + run_lint(program)
+            diagnostics = diagnostics + run_lint(program, _bundled_facts())
             failed = failed or has_errors(diagnostics)
         results.append((src, diagnostics))
     print_diagnostics(results, fmt)

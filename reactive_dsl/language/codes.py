@@ -62,6 +62,13 @@ _ALL = (
     Code("L305", "track-fixed-point", "warning", "`track` of a point that cannot move"),
     Code("L306", "robust-without-constraint", "warning", "`robust` with nothing to protect"),
     Code("L307", "tolerance-unresolvable", "warning", "a tolerance below what can be sensed"),
+    Code("L308", "start-violates-wall", "error", "a frame starts on the wrong side of a wall"),
+    Code("L309", "target-behind-wall", "error", "the target lies behind a wall on the TCP"),
+    Code("L310", "target-out-of-reach", "error", "the target is beyond the arm's reach"),
+    Code("L311", "target-below-table", "error", "the target is below the table top"),
+    Code("L312", "bound-beyond-robot", "warning", "a speed/accel bound the joints cannot reach"),
+    Code("L313", "unknown-object", "error", "the target names no object of the scene"),
+    Code("L314", "no-camera", "error", "`keep_visible` on a robot without a camera"),
 )
 
 #: Every code by identifier.

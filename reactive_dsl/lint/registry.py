@@ -5,12 +5,19 @@ from __future__ import annotations
 from reactive_dsl.lint.rule import Rule
 from reactive_dsl.lint.rules import (
     accel_implausible,
+    bound_beyond_robot,
     narrow_free_space,
+    no_camera,
     redundant_wall,
     robust_without_constraint,
     speed_implausible,
+    start_violates_wall,
+    target_behind_wall,
+    target_below_table,
+    target_out_of_reach,
     tolerance_unresolvable,
     track_fixed_point,
+    unknown_object,
 )
 
 #: Every rule, in the order findings are reported.
@@ -22,4 +29,11 @@ RULES: tuple[Rule, ...] = (
     track_fixed_point.RULE,
     robust_without_constraint.RULE,
     tolerance_unresolvable.RULE,
+    start_violates_wall.RULE,
+    target_behind_wall.RULE,
+    target_out_of_reach.RULE,
+    target_below_table.RULE,
+    bound_beyond_robot.RULE,
+    unknown_object.RULE,
+    no_camera.RULE,
 )

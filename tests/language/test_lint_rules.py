@@ -2,13 +2,32 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from functools import cache
 
 import pytest
 
 from reactive_dsl.language import CODES, parse
 from reactive_dsl.lint import RULES, lint
 from reactive_dsl.lint.rule import Rule
+from reactive_dsl.robot import SCENE_PATH, Robot
+from reactive_dsl.robot.facts import SceneFacts, scene_facts
+
+#: Rules whose bad examples need another robot than the bundled one.
+NEEDS_OTHER_ROBOT = {"L314"}
+
+
+@cache
+def camera_less() -> SceneFacts:
+    robot = Robot.from_file(SCENE_PATH, camera=None)
+    return dataclasses.replace(scene_facts(), robot=robot)
+
+
+def facts_for(rule: Rule, bad: bool) -> SceneFacts | None:
+    if not rule.needs_robot:
+        return None
+    return camera_less() if bad and rule.code in NEEDS_OTHER_ROBOT else scene_facts()
 
 
 def findings(text: str, rule: Rule | None = None) -> list[tuple[str, int]]:
@@ -20,18 +39,26 @@ def test_every_lint_code_has_exactly_one_rule() -> None:
     assert sorted(r.code for r in RULES) == sorted(c for c in CODES if c.startswith("L"))
     for rule in RULES:
         assert rule.name == CODES[rule.code].name
-        assert rule.bad_examples and rule.good_examples
+        assert rule.good_examples
+        assert rule.bad_examples or rule.code in NEEDS_OTHER_ROBOT
 
 
 @pytest.mark.parametrize("rule", RULES, ids=lambda r: r.code)
 def test_rule_fires_on_its_bad_examples_only(rule: Rule) -> None:
-    for text in rule.bad_examples:
-        found = lint(parse(text), rules=[rule])
+    bad = rule.bad_examples or (("reach orange keep_visible",) if rule.code == "L314" else ())
+    for text in bad:
+        found = lint(parse(text), facts_for(rule, bad=True), rules=[rule])
         assert [d.code for d in found] == [rule.code], text
         assert found[0].severity == CODES[rule.code].severity
         assert found[0].hint
     for text in rule.good_examples:
-        assert lint(parse(text), rules=[rule]) == [], text
+        assert lint(parse(text), facts_for(rule, bad=False), rules=[rule]) == [], text
+
+
+def test_robot_rules_are_skipped_without_a_robot() -> None:
+    assert lint(parse("reach [0.3, 0.4, 1.5] wall y >= 0.5")) == []
+    found = lint(parse("reach [0.3, 0.4, 1.5] wall y >= 0.5"), scene_facts())
+    assert sorted(d.code for d in found) == ["L308", "L308", "L309", "L310"]
 
 
 def test_redundant_wall_names_the_stricter_one() -> None:

@@ -10,14 +10,16 @@ import pytest
 
 from reactive_dsl.cli import read_source
 from reactive_dsl.language import CODES, check
-from reactive_dsl.lint import lint
+from reactive_dsl.lint import RULES, lint
+from reactive_dsl.robot.facts import scene_facts
 
 ROOT = Path(__file__).resolve().parents[2]
 GOOD = sorted((ROOT / "programs").glob("*.task"))
 BAD = sorted((ROOT / "programs" / "bad").glob("*.task"))
 EXPECT = re.compile(rb"^# expect: ([EL]\d{3}) at (\d+):(\d+)\s*$")
 #: Codes whose example cannot sensibly be a file in the repository; tested in test_cli.py.
-NO_EXAMPLE_FILE = {"E110", "E112"}
+#: L314 needs a robot without a camera (tested in test_lint_rules.py).
+NO_EXAMPLE_FILE = {"E110", "E112", "L314"}
 
 
 def test_there_are_enough_programs() -> None:
@@ -30,7 +32,7 @@ def test_good_program_is_clean(path: Path) -> None:
     program, diagnostics = check(path.read_text(encoding="utf-8"), str(path))
     assert diagnostics == []
     assert program is not None
-    assert lint(program) == []
+    assert lint(program, scene_facts()) == []  # clean against the bundled robot and scene
 
 
 def test_good_programs_use_every_action_and_modifier() -> None:
@@ -72,7 +74,8 @@ def test_bad_program_yields_exactly_its_code(path: Path) -> None:
         program, diagnostics = check(src.text, str(path))
         if code.startswith("L"):
             assert program is not None and diagnostics == []
-            diagnostics = lint(program)
+            robot_rule = next(r for r in RULES if r.code == code).needs_robot
+            diagnostics = lint(program, scene_facts() if robot_rule else None)
         else:
             assert program is None
     assert [(d.code, d.span.line, d.span.column) for d in diagnostics] == [(code, line, column)]
