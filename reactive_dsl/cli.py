@@ -241,6 +241,7 @@ def main() -> None:
 
 # Commands defined in their own modules register themselves on ``app`` (import last: they
 # import this module's helpers).
+from reactive_dsl import cli_explain as _cli_explain  # noqa: E402, F401
 from reactive_dsl import cli_run as _cli_run  # noqa: E402, F401
 
 if __name__ == "__main__":
