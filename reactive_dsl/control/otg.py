@@ -173,6 +173,14 @@ class TaskOTG:
         self.message = why
         self._planned = False
 
+    def set_velocity_limits_unchecked(self, v_max: np.ndarray) -> None:
+        """Per-cycle fast path of :meth:`set_limits` for the velocity bound alone.
+
+        The caller guarantees ``v_max`` is ``(dofs,)``, finite and positive (no check here).
+        """
+        self.v_max[:] = v_max
+        self._inp.max_velocity = v_max.tolist()
+
     def set_synchronized(self, synchronized: bool) -> None:
         """Phase-synchronise the axes (a straight line from rest) or plan each axis alone.
 

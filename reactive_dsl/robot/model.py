@@ -90,6 +90,9 @@ class Robot:
         self.q = np.zeros(n)
         self.dq = np.zeros(n)
         self._tri = np.tril_indices(n, -1)
+        self._all_frames = list(enumerate(self._fids))
+        self._fric = np.zeros(n)
+        self._fric_tmp = np.zeros(n)
 
     @classmethod
     def bundled(cls) -> Robot:
@@ -119,6 +122,15 @@ class Robot:
         """
         return cls(path, tcp, elbow, camera)
 
+    def frame_selection(self, names: list[str]) -> list[tuple[int, int]]:
+        """A selection for :meth:`update`'s ``frames``: refresh only these frames.
+
+        A compiled program reads only the frames its constraints bind, and each frame costs
+        its Jacobian and drift every cycle.
+        """
+        rows = sorted({self.frame_index(nm) for nm in names})
+        return [(k, self._fids[k]) for k in rows]
+
     def frame_index(self, name: str) -> int:
         """Row of frame ``name`` (role or file name) in ``pos``, ``rot``, ``jac``, ``dJdq``."""
         try:
@@ -128,12 +140,16 @@ class Robot:
                 f"robot has no frame '{name}' (frames: {', '.join(self.frames)})"
             ) from None
 
-    def update(self, q: np.ndarray, dq: np.ndarray) -> None:
+    def update(
+        self, q: np.ndarray, dq: np.ndarray, frames: list[tuple[int, int]] | None = None
+    ) -> None:
         """Refresh every per-cycle quantity at joint positions ``q`` (rad) and velocities ``dq``.
 
         Args:
             q: Joint positions, shape ``(n,)``, rad.
             dq: Joint velocities, shape ``(n,)``, rad/s.
+            frames: From :meth:`frame_selection`: refresh only those frames' rows (the
+                others keep stale values); None refreshes every frame.
         """
         model, data = self.model, self.data
         self.q[:] = q
@@ -141,7 +157,7 @@ class Robot:
         # Kinematics with zero acceleration (so data.a is the drift), joint Jacobians, M, nle.
         pin.computeAllTerms(model, data, self.q, self.dq)
         pin.updateFramePlacements(model, data)
-        for k, fid in enumerate(self._fids):
+        for k, fid in self._all_frames if frames is None else frames:
             oMf = data.oMf[fid]
             self.pos[k] = oMf.translation
             self.rot[k] = oMf.rotation
@@ -167,6 +183,16 @@ class Robot:
         return self.friction_viscous * dq + self.friction_coulomb * np.tanh(
             dq / self.friction_velocity_scale
         )
+
+    def friction_torque_into(self, dq: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """:meth:`friction_torque` written into ``out`` (no allocation; for the hot loop)."""
+        t = self._fric_tmp
+        np.multiply(dq, 1.0 / self.friction_velocity_scale, out=t)
+        np.tanh(t, out=t)
+        t *= self.friction_coulomb
+        np.multiply(self.friction_viscous, dq, out=out)
+        out += t
+        return out
 
     def __repr__(self) -> str:
         return f"Robot(n={self.n}, frames={self.frames}, source={self.source.name!r})"

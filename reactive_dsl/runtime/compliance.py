@@ -6,6 +6,8 @@ its joint-torque estimate is also fed forward, see :mod:`reactive_dsl.runtime.in
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from reactive_dsl.control.admittance import Admittance
@@ -21,7 +23,7 @@ def push_force(estimate: np.ndarray, out: np.ndarray) -> np.ndarray:
 
     The magnitude is reduced by the deadband, the direction kept, so the result is continuous.
     """
-    norm = float(np.sqrt(estimate @ estimate))
+    norm = math.sqrt(estimate @ estimate)
     if norm <= FORCE_DEADBAND_N:
         out[:] = 0.0
     else:

@@ -8,6 +8,7 @@ client of this class; a real arm calls ``step`` from its own 250 Hz loop.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -121,6 +122,10 @@ class Interpreter:
         self._point_target = np.asarray(target.xyz, dtype=float) if hasattr(target, "xyz") else None
         self.target_name = getattr(target, "name", None)
         self.i_tcp = robot.frame_index("tcp")
+        used = {"tcp"}
+        for fam in self.tc.families:
+            used.update(fam.frames())
+        self._frames = robot.frame_selection(sorted(used))
         self.otg = TaskOTG(
             TASK_DIM,
             self.Ts,
@@ -161,6 +166,8 @@ class Interpreter:
         self._gripper = 0.0
         self._compliance = None
         self._dx_next = np.zeros(TASK_DIM)
+        self._e3 = np.zeros(3)
+        self._fric = np.zeros(n)
         self._tau_comp = np.zeros(n)
         #: The estimated TCP force beyond the deadband (3,), N: what the arm treats as a push.
         self.push_force = np.zeros(3)
@@ -303,7 +310,8 @@ class Interpreter:
             self._finish("infeasible", f"stopped {err * 1000:.0f} mm short: {self._limiting()}")
 
     def _pushed(self) -> bool:
-        return bool(np.any(self.push_force))
+        f = self.push_force
+        return f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0
 
     def _set_phase(self, phase: str, t: float) -> None:
         self.status.phase = phase
@@ -349,11 +357,11 @@ class Interpreter:
             t: time of the measurement, s.
         """
         t_start = _perf()
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+        if not math.isfinite(q.sum() + dq.sum()):  # NaN or inf anywhere
             raise TaskRuntimeError("non-finite joint measurement")
         r = self.robot
         self._q_last = q
-        r.update(q, dq)
+        r.update(q, dq, self._frames)
         t_kin = _perf()
         i = self.i_tcp
         pos = r.pos[i]
@@ -384,9 +392,12 @@ class Interpreter:
         self.x[3:] = pin.log3(self._Rtmp)
         J = r.jac[i]
         np.matmul(J, dq, out=self.dx)
-        err = float(np.linalg.norm(pos - self.goal[:3]))
+        e = self._e3
+        np.subtract(pos, self.goal[:3], out=e)
+        err = math.sqrt(e @ e)
         if not st.done and have_target:
-            self._advance(t, err, float(np.linalg.norm(self.dx[:3])), measurements)
+            v = self.dx[:3]
+            self._advance(t, err, math.sqrt(v @ v), measurements)
             if not st.done:
                 self._goal_for_phase()
                 self.goal[:3] = self.goal_position
@@ -431,7 +442,7 @@ class Interpreter:
         scale = min(max(norm / FORCE_DEADBAND_N - 1.0, 0.0), 1.0)
         np.multiply(self.observer.wrench, scale, out=w)
         np.matmul(J.T, w, out=tc_)
-        np.subtract(r.friction_torque(dq), tc_, out=tc_)
+        np.subtract(r.friction_torque_into(dq, self._fric), tc_, out=tc_)
         p[s["tau_f"]] = tc_
         p[s["frame_pos"]] = r.pos.ravel()
         p[s["frame_rot"]] = r.rot.ravel()
@@ -502,4 +513,4 @@ class Interpreter:
             np.maximum(v[:3], 0.05 * self._v_lin, out=v[:3])
         else:
             v[:3] = self._v_lin
-        self.otg.set_limits(v_max=v)
+        self.otg.set_velocity_limits_unchecked(v)
