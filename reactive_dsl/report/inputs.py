@@ -83,12 +83,14 @@ class Preview:
         t0: Its time, s.
         xyz: TCP positions along the plan, shape ``(samples, 3)``, m.
         duration: Planned time to the goal, s.
+        next_xyz: The plan one cycle ahead (the controller's ``x_ref`` before compliance), m.
     """
 
     k: int
     t0: float
     xyz: np.ndarray
     duration: float
+    next_xyz: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

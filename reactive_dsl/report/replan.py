@@ -90,5 +90,5 @@ def replan_previews(
         if not otg.ok:
             continue
         _, xs = otg.preview(samples)
-        out.append(Preview(k=k, t0=float(t[k]), xyz=xs[:, :3].copy(), duration=otg.duration))
+        out.append(Preview(k, float(t[k]), xs[:, :3].copy(), otg.duration, otg.x_next[:3].copy()))
     return out
