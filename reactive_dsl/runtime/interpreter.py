@@ -151,7 +151,9 @@ class Interpreter:
         self._Rtmp = np.eye(3)
         self.command = Command(np.zeros(n), np.zeros(n), np.zeros(n))
         self.status = self.command.status
-        self.timings = np.zeros(6)  # kinematics, otg, qp_data, stage1, stage2, total (ns)
+        #: Last step's wall times (ns): kinematics (Pinocchio), otg (Ruckig), qp_data, stage1,
+        #: stage2, total; total minus the others is the rest (observer, admittance, glue).
+        self.timings = np.zeros(6)
         self.last_result = None
         self.goal_position = np.zeros(3)
         self._stop_at = np.zeros(3)
@@ -412,7 +414,9 @@ class Interpreter:
             self.goal[:3] = self._stop_at
         # Ruckig from the measured state and the acceleration last commanded
         self._scale_speed()
+        t_plan = _perf()
         self.otg.update(self.x, self.dx, self.ddx, self.goal)
+        t_otg = _perf()
         self.x_ref[:] = self.otg.x_next
         self.dx_ref[:] = self.otg.dx_next
         tau_meas = measurements.tau if measurements is not None else None
@@ -421,7 +425,6 @@ class Interpreter:
             push_force(self.force_estimate, self.push_force)
         if self._compliance is not None:
             self._compliance.apply(self.push_force, self.x_ref, self.dx_ref)
-        t_otg = _perf()
         p, s = self.p, self._s
         p[s["q"]] = q
         p[s["dq"]] = dq
@@ -485,7 +488,7 @@ class Interpreter:
         t_end = _perf()
         tm = self.timings
         tm[0] = t_kin - t_start
-        tm[1] = t_otg - t_kin
+        tm[1] = t_otg - t_plan
         tm[2] = res.t_data_ns
         tm[3] = res.t_stage1_ns
         tm[4] = res.t_stage2_ns

@@ -1,0 +1,11 @@
+"""The product benchmark (same as ``rtask bench``): ``python benchmarks/run.py [--out F.json]``."""
+
+from __future__ import annotations
+
+import sys
+
+from reactive_dsl.cli import app
+
+if __name__ == "__main__":
+    sys.argv = ["rtask", "bench", *sys.argv[1:]]
+    app()

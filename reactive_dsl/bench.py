@@ -1,0 +1,214 @@
+"""``rtask bench``: the controller's per-cycle cost, side by side with mink, in one process.
+
+Measured (issue targets in ``docs/performance.md``):
+
+- ``step_us``: :meth:`Interpreter.step` (everything but the simulator) over a full case-study
+  run in the bundled scene, with its components (kinematics, otg, qp_data, stage1, stage2,
+  other = observer, admittance, glue);
+- ``mink_us``: mink's per-cycle time (update + ``solve_ik`` with a FrameTask, configuration and
+  velocity limits, DAQP) on the same arm without its fingers, tracking a moving target, in the
+  same process; ``ratio_vs_mink`` = our p50 / mink's p50 (None without mink);
+- ``realtime_factor_truth`` / ``realtime_factor_camera``: simulated / wall seconds of whole runs;
+- ``scaling``: step p50 against the number of QP rows (1 ... 100 walls);
+- ``backends``: step p50 and non-optimal stage-1 cycles per available QP backend;
+- ``alloc_bytes_per_step``: bytes allocated per step after warm-up (tracemalloc).
+"""
+
+from __future__ import annotations
+
+import gc
+import platform
+import time
+import tracemalloc
+from typing import Any
+
+import numpy as np
+
+from reactive_dsl.language import parse
+from reactive_dsl.robot import ARM_PATH, Robot
+
+CASE_STUDY = "reach orange keep_visible wall y >= 0.2 m for tcp, elbow compliant robust"
+TS = 0.004
+
+
+def _stats(us: np.ndarray) -> dict[str, float]:
+    return {
+        "p50": float(np.median(us)),
+        "p99": float(np.percentile(us, 99)),
+        "max": float(us.max()),
+        "mean": float(us.mean()),
+    }
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _step_loop(program: str, robot: Robot, cycles: int, backend: str = "daqp") -> dict[str, Any]:
+    """Drive the sim with an Interpreter; time only ``step`` (truth target, no perception)."""
+    from reactive_dsl.compile import CompileOptions
+    from reactive_dsl.runtime import Interpreter, Measurements
+    from reactive_dsl.sim import Sim
+
+    sim = Sim()
+    ctrl = Interpreter(parse(program), robot, CompileOptions(backend=backend))
+    meas = sim.reset()
+    m = Measurements()
+    m.target_position = sim.body_position("orange")
+    m.target_velocity = np.zeros(3)
+    m.target_valid = True
+    total = np.zeros(cycles)
+    parts = np.zeros((cycles, 6))
+    not_optimal = 0
+    perf = time.perf_counter_ns
+    gc.collect()
+    for k in range(cycles):
+        m.tau = meas.tau
+        t0 = perf()
+        cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
+        total[k] = perf() - t0
+        parts[k] = ctrl.timings
+        not_optimal += ctrl.last_result.status != "optimal"
+        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    warm = min(50, cycles // 10)
+    return {
+        "total_us": total[warm:] / 1000,
+        "parts_us": parts[warm:] / 1000,
+        "rows": ctrl.tc.qp.m,
+        "not_optimal": int(not_optimal),
+        "ctrl": ctrl,
+        "sim": sim,
+        "meas": m,
+    }
+
+
+def _alloc_per_step(ctrl: Any, sim: Any, m: Any, steps: int = 300) -> float:
+    meas = sim.measure()
+    for _ in range(20):
+        m.tau = meas.tau
+        cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
+        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    tracemalloc.start()
+    tracemalloc.reset_peak()
+    before = tracemalloc.get_traced_memory()[0]
+    allocated = 0
+    snap0 = tracemalloc.take_snapshot()
+    for _ in range(steps):
+        m.tau = meas.tau
+        ctrl.step(meas.q, meas.dq, m, meas.t)
+    snap1 = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    stats = snap1.compare_to(snap0, "filename")
+    allocated = sum(max(s.size_diff, 0) for s in stats)
+    del before
+    return allocated / steps
+
+
+def mink_cycle_us(cycles: int = 1500) -> dict[str, float] | None:
+    """mink's per-cycle time on the bundled arm without fingers; None if mink is absent."""
+    try:
+        import mink
+        import mujoco
+    except ImportError:
+        return None
+    spec = mujoco.MjSpec.from_file(str(ARM_PATH))
+    for name in ("finger_left", "finger_right"):
+        spec.delete(spec.joint(name))
+    for e in list(spec.equalities):
+        spec.delete(e)
+    for a in list(spec.actuators):
+        if a.name == "gripper":
+            spec.delete(a)
+    for s in list(spec.sensors):
+        if "finger" in s.name:
+            spec.delete(s)
+    model = spec.compile()
+    robot = Robot.bundled()
+    cfg = mink.Configuration(model)
+    cfg.update(robot.q_home)
+    task = mink.FrameTask("tcp", "site", position_cost=1.0, orientation_cost=1.0)
+    vmax = {name: float(v) for name, v in zip(robot.joint_names, robot.dq_max, strict=True)}
+    limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, vmax)]
+    T0 = cfg.get_transform_frame_to_world("tcp", "site")
+    rot, pos = T0.rotation(), T0.translation()
+    times = np.zeros(cycles)
+    perf = time.perf_counter_ns
+    for k in range(cycles):
+        t = k * TS
+        offset = np.array([0.1 * np.sin(t), 0.1 * np.cos(t) - 0.1, 0.05 * np.sin(2 * t)])
+        target = mink.SE3.from_rotation_and_translation(rot, pos + offset)
+        t0 = perf()
+        task.set_target(target)
+        vel = mink.solve_ik(cfg, [task], TS, "daqp", damping=1e-3, limits=limits)
+        cfg.integrate_inplace(vel, TS)
+        times[k] = perf() - t0
+    return _stats(times[100:] / 1000)
+
+
+def realtime_factor(perception: str) -> float:
+    from reactive_dsl.runtime.run import RunConfig, run_program
+
+    res = run_program(parse(CASE_STUDY), RunConfig(perception=perception))
+    return float(res.summary.sim_time_s / res.meta["wall_time_s"])
+
+
+def run_bench(quick: bool = False) -> dict[str, Any]:
+    """Every figure of ``rtask bench`` (``quick``: fewer cycles, for tests)."""
+    from reactive_dsl.control.qp import available_backends
+
+    cycles = 300 if quick else 1500
+    robot = Robot.bundled()
+    main = _step_loop(CASE_STUDY, robot, cycles)
+    total, parts = main["total_us"], main["parts_us"]
+    comp = {
+        "kinematics": float(np.median(parts[:, 0])),
+        "otg": float(np.median(parts[:, 1])),
+        "qp_data": float(np.median(parts[:, 2])),
+        "stage1": float(np.median(parts[:, 3])),
+        "stage2": float(np.median(parts[:, 4])),
+    }
+    comp["other"] = float(np.median(parts[:, 5] - parts[:, :5].sum(axis=1)))
+    mink_us = mink_cycle_us(300 if quick else 1500)
+    step = _stats(total)
+    scaling = []
+    for walls in (1, 5, 10, 25, 50, 100) if not quick else (1, 10):
+        prog = "reach [0.45, 0.3, 0.3] " + " ".join(
+            f"wall z >= {-0.01 * (i + 1):.2f} for tcp" for i in range(walls)
+        )
+        r = _step_loop(prog, robot, cycles // 2)
+        scaling.append({"walls": walls, "rows": r["rows"], "p50": float(np.median(r["total_us"]))})
+    backends = {}
+    for name in available_backends():
+        try:
+            r = _step_loop(CASE_STUDY, robot, cycles // 2, backend=name)
+        except Exception as e:
+            backends[name] = {"error": str(e)}
+            continue
+        backends[name] = {
+            "p50": float(np.median(r["total_us"])),
+            "not_optimal_cycles": r["not_optimal"],
+            "cycles": cycles // 2,
+        }
+    return {
+        "cpu": _cpu_model(),
+        "python": platform.python_version(),
+        "program": CASE_STUDY,
+        "rows": main["rows"],
+        "cycles": int(total.size),
+        "step_us": step,
+        "components_us": comp,
+        "mink_us": mink_us,
+        "ratio_vs_mink": None if mink_us is None else step["p50"] / mink_us["p50"],
+        "realtime_factor_truth": realtime_factor("truth"),
+        "realtime_factor_camera": realtime_factor("camera"),
+        "scaling": scaling,
+        "backends": backends,
+        "alloc_bytes_per_step": _alloc_per_step(main["ctrl"], main["sim"], main["meas"]),
+    }

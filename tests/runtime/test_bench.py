@@ -1,0 +1,25 @@
+"""`rtask bench --quick` runs and writes the JSON keys the performance issue fixes (no timing
+assertions: figures are benchmarks, not tests)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from reactive_dsl.cli import app
+
+
+def test_bench_quick_writes_the_contract_keys(tmp_path: Path) -> None:
+    out = tmp_path / "bench.json"
+    res = CliRunner().invoke(app, ["bench", "--quick", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    r = json.loads(out.read_text())
+    for key in ("step_us", "components_us", "mink_us", "ratio_vs_mink", "realtime_factor_truth",
+                "realtime_factor_camera", "scaling", "cpu"):  # fmt: skip
+        assert key in r
+    assert set(r["step_us"]) >= {"p50", "p99", "max"}
+    assert set(r["components_us"]) == {"kinematics", "otg", "qp_data", "stage1", "stage2", "other"}
+    assert all(v > 0 for v in r["step_us"].values())
+    assert r["scaling"][0]["rows"] < r["scaling"][-1]["rows"]
