@@ -20,8 +20,8 @@ from reactive_dsl.compile.families import (
     TorqueLimits,
     WallConstraint,
 )
+from reactive_dsl.report.inputs import STATUS_NAMES
 
-STATUS_NAMES = ("optimal", "relaxed", "fallback")
 #: A joint's acceleration is at its invariant-set bound (3) within this, rad/s².
 BOX_TOL = 1e-6
 SLACK_TOL = 1e-9

@@ -14,6 +14,9 @@ from typing import Any
 
 import numpy as np
 
+#: Names of the ``trace["status"]`` codes, by code (``runtime.run.STATUS_CODE``).
+STATUS_NAMES = ("optimal", "relaxed", "fallback")
+
 _WALL_NAME = re.compile(r"^wall ([xyz])(>=|<=)([-+0-9.eE]+) \[([^\]]+)\]$")
 
 

@@ -15,10 +15,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from reactive_dsl.report.inputs import PlotInputs, WallLine, walls_of
+from reactive_dsl.report.inputs import STATUS_NAMES, PlotInputs, WallLine, walls_of
 
 DPI = 110
-STATUS_NAMES = ("optimal", "relaxed", "fallback")
 _WALL_STYLE = {"color": "tab:red", "lw": 2.0}
 _PUSH_SHADE = {"color": "tab:orange", "alpha": 0.15, "lw": 0}
 

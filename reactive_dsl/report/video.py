@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 
 from reactive_dsl.errors import RenderError
+from reactive_dsl.report.inputs import STATUS_NAMES
+from reactive_dsl.runtime.trace import PHASES
 
 #: Frames per second of the video (one frame every 10 control cycles at 250 Hz).
 FPS = 25.0
@@ -34,8 +36,6 @@ _EST_BGR = (0, 215, 255)
 _MARGIN_BGR = (200, 200, 200)
 _PUSH_BGR = (0, 140, 255)
 _HINT = "rendering needs EGL (MUJOCO_GL=egl); use --no-video to skip the video"
-_PHASES = ("start", "reach", "pregrasp", "approach", "close", "lift", "track", "done")
-_STATUS = ("optimal", "relaxed", "fallback")
 
 
 @dataclass(frozen=True)
@@ -411,11 +411,11 @@ def _overlay_external(cv2, img, rp: _Replay, trace, k: int, boxes, has) -> None:
     text = f"t = {t:5.2f} s"
     if has.get("phase"):
         ph = int(trace["phase"][k])
-        text += f"   {_PHASES[ph] if 0 <= ph < len(_PHASES) else ph}"
+        text += f"   {PHASES[ph] if 0 <= ph < len(PHASES) else ph}"
     if has.get("status"):
         st = int(trace["status"][k])
         if st > 0:
-            text += f"   QP {_STATUS[st] if st < len(_STATUS) else st}"
+            text += f"   QP {STATUS_NAMES[st] if st < len(STATUS_NAMES) else st}"
     _label(cv2, img, text, (10, 22))
     _label(cv2, img, "external view", (10, img.shape[0] - 12))
 

@@ -79,3 +79,10 @@ def test_walls_are_read_back_from_the_trace_names() -> None:
     assert w == WallLine("wall y>=0.2 [elbow]", "y", 1.0, 0.2, "elbow")
     assert WallLine.parse("wall z<=-0.05 [tcp]").sign == -1.0
     assert WallLine.parse("keep_visible") is None
+
+
+def test_status_names_follow_the_runtime_codes() -> None:
+    from reactive_dsl.report.inputs import STATUS_NAMES
+    from reactive_dsl.runtime.run import STATUS_CODE
+
+    assert {name: i for i, name in enumerate(STATUS_NAMES)} == STATUS_CODE
