@@ -19,7 +19,6 @@ from rich.text import Text
 from reactive_dsl.cli import (
     EXIT_BAD_INPUT,
     EXIT_OK,
-    FormatOpt,
     OutputFormat,
     app,
     check_source,
@@ -198,7 +197,9 @@ def print_cycle(info: dict[str, Any]) -> None:
 @app.command("explain")
 def explain_cmd(
     file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
-    fmt: FormatOpt = OutputFormat.text,
+    fmt: Annotated[
+        OutputFormat, typer.Option("--format", "-f", help="Tables as text, or one JSON object.")
+    ] = OutputFormat.text,
     trace: Annotated[
         Path | None,
         typer.Option("--trace", help="A run's output folder (or its trace.npz), for --cycle."),
