@@ -27,7 +27,7 @@ import numpy as np
 from reactive_dsl.language import parse
 from reactive_dsl.robot import ARM_PATH, Robot
 
-CASE_STUDY = "reach orange keep_visible wall y >= 0.2 m for tcp, elbow compliant robust"
+CASE_STUDY = "reach orange keep_visible 0 px wall y >= 0.2 m for tcp, elbow compliant robust"
 TS = 0.004
 
 

@@ -60,7 +60,7 @@ def test_json_lists_families_rows_and_spans() -> None:
     fams = {f["name"]: f for f in info["families"]}
     wall = fams["wall y>=0.2 [elbow]"]
     assert wall["frames"] == ["elbow"] and wall["text"] == "wall y >= 0.2 m for tcp, elbow"
-    assert wall["span"]["line"] == 10 and wall["hard"] is False
+    assert wall["span"]["line"] == program.instruction.span.line and wall["hard"] is False
     assert wall["parameters"]["robust_position_error_m"] == 0.001
     assert fams["keep_visible"]["rows"]["count"] == 2
     assert fams["torque limits"]["hard"] is True and fams["torque limits"]["span"] is None
@@ -94,7 +94,8 @@ def test_cycle_names_the_modifier_that_limited_the_motion(short_run) -> None:
         if lay.tag.span is not None and active[lay.start : lay.stop].any()
     }
     assert {b["name"] for b in info["limited_by"]} == expected
-    assert all(b["span"]["line"] == 10 and b["text"] for b in info["limited_by"])
+    line = _case_study().instruction.span.line
+    assert all(b["span"]["line"] == line and b["text"] for b in info["limited_by"])
     text = _explain(str(CASE_STUDY), "--trace", str(short_run.out), "--cycle", str(k))
     assert text.exit_code == 0, text.output
     assert f"cycle {k} of {len(trace['t'])}" in text.output

@@ -32,7 +32,8 @@ def test_every_figure_of_the_case_study_is_drawn(short_run, tmp_path: Path) -> N
         _assert_not_blank(f)
     # the inputs a run knows: both walls, the camera size, the margin, plans to draw
     assert [w.body for w in inputs.walls] == ["tcp", "elbow"]
-    assert inputs.image_size == (320, 240) and inputs.margin_px == 20.0
+    margin = short_run.program.instruction.keep_visible.margin_px
+    assert inputs.image_size == (320, 240) and inputs.margin_px == margin
     assert len(inputs.previews) >= 5
 
 

@@ -1,0 +1,37 @@
+"""`rtask reproduce` (short horizon): both case-study runs complete under the push; the robust
+one keeps the orange in the image and the walls hold; the non-robust one loses it from view."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from reactive_dsl.cli import app
+
+DESIGN_KEYS = {
+    "success", "outcome", "robust", "cycles", "sim_time_s", "final_position_error_m",
+    "cycle_us", "qp_us", "qp_infeasible_cycles", "wall_min_margin_m",
+    "visibility_min_margin_px", "frames_target_outside", "joint_limit_violations",
+    "torque_limit_violations", "max_push_N",
+}  # fmt: skip
+
+
+def test_reproduce_short_horizon(tmp_path: Path) -> None:
+    res = CliRunner().invoke(
+        app, ["reproduce", "--out", str(tmp_path), "--duration", "3", "--no-video"]
+    )
+    assert res.exit_code == 0, res.output
+    robust = json.loads((tmp_path / "robust" / "summary.json").read_text())
+    nominal = json.loads((tmp_path / "nominal" / "summary.json").read_text())
+    for s in (robust, nominal):
+        assert set(s) >= DESIGN_KEYS
+        assert s["max_push_N"] > 20
+    assert robust["robust"] is True and nominal["robust"] is False
+    assert robust["frames_target_outside"] == 0
+    assert robust["wall_min_margin_m"] >= -0.001
+    assert nominal["wall_min_margin_m"] >= -0.001  # walls hold in both runs (paper)
+    # the paper's claim, as our simulator reproduces it (docs/reproduction.md)
+    assert nominal["frames_target_outside"] > 0
+    assert (tmp_path / "robust" / "plots").is_dir()
