@@ -9,7 +9,8 @@ Measured (issue targets in ``docs/performance.md``):
   velocity limits, DAQP) on the same arm without its fingers, tracking a moving target, in the
   same process; ``ratio_vs_mink`` = our p50 / mink's p50 (None without mink);
 - ``realtime_factor_truth`` / ``realtime_factor_camera``: simulated / wall seconds of whole runs;
-- ``scaling``: step p50 against the number of QP rows (1 ... 100 walls);
+- ``scaling``: step p50 against the number of QP rows (1 ... 50 walls on TCP and elbow, up
+  to 119 rows);
 - ``backends``: step p50 and non-optimal stage-1 cycles per available QP backend;
 - ``alloc_bytes_per_step``: bytes allocated per step after warm-up (tracemalloc).
 """
@@ -178,9 +179,10 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     mink_us = mink_cycle_us(300 if quick else 1500)
     step = _stats(total)
     scaling = []
-    for walls in (1, 5, 10, 25, 50, 100) if not quick else (1, 10):
+    # each wall binds TCP and elbow (2 rows); 50 walls stay within the language's token cap
+    for walls in (1, 5, 10, 25, 50) if not quick else (1, 10):
         prog = "reach [0.45, 0.3, 0.3] " + " ".join(
-            f"wall z >= {-0.01 * (i + 1):.2f} for tcp" for i in range(walls)
+            f"wall z >= {-0.01 * (i + 1):.2f}" for i in range(walls)
         )
         r = _step_loop(prog, robot, cycles // 2)
         scaling.append({"walls": walls, "rows": r["rows"], "p50": float(np.median(r["total_us"]))})

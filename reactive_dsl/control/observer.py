@@ -52,7 +52,6 @@ class MomentumObserver:
         self._A = np.zeros((6, 6))
         self._b = np.zeros((6, 1))
         self._w = np.zeros((6, 1))
-        self._diag = np.diag_indices(6)
         self._started = False
 
     def reset(self) -> None:
@@ -60,13 +59,20 @@ class MomentumObserver:
         self.residual[:] = 0.0
         self.wrench[:] = 0.0
 
-    def update(self, dq: np.ndarray, tau: np.ndarray, jac: np.ndarray) -> np.ndarray:
+    def update(
+        self,
+        dq: np.ndarray,
+        tau: np.ndarray,
+        jac: np.ndarray,
+        friction: np.ndarray | None = None,
+    ) -> np.ndarray:
         """One observer step at the state of the robot's last ``update(q, dq)``.
 
         Args:
             dq: Measured joint velocities, ``(n,)`` rad/s.
             tau: Motor torques applied over the last cycle, ``(n,)`` N m.
             jac: The TCP's ``(6, n)`` Jacobian at this state.
+            friction: The friction model's torque at ``dq`` if the caller has it already.
 
         Returns:
             :attr:`wrench` (updated in place).
@@ -85,7 +91,7 @@ class MomentumObserver:
         np.matmul(r.C.T, dq, out=k)
         k += tau
         k -= r.g
-        k -= r.friction_torque_into(dq, self._fric)
+        k -= r.friction_torque_into(dq, self._fric) if friction is None else friction
         k += self.residual
         self._integral += self.Ts * k
         np.subtract(self._p, self._p0, out=self.residual)
@@ -95,7 +101,7 @@ class MomentumObserver:
         # 6 x 6 normal equations of min |J^T w - r|^2 + λ|w|^2 instead.
         A = self._A
         np.matmul(jac, jac.T, out=A)
-        A[self._diag] += self.damping
+        A.flat[::7] += self.damping  # the diagonal
         np.matmul(jac, self.residual, out=self._b[:, 0])
         # OpenCV's Cholesky solve: the normal matrix is SPD; ~3x cheaper than numpy's here
         cv2.solve(A, self._b, self._w, cv2.DECOMP_CHOLESKY)

@@ -170,7 +170,8 @@ class Robot:
     def update_dynamics_terms(self) -> None:
         """Fill ``C`` (Coriolis, ``h = C q̇ + g``) and ``g`` at the last :meth:`update` state."""
         self.C[:] = pin.computeCoriolisMatrix(self.model, self.data, self.q, self.dq)
-        self.g[:] = pin.computeGeneralizedGravity(self.model, self.data, self.q)
+        np.matmul(self.C, self.dq, out=self.g)
+        np.subtract(self.h, self.g, out=self.g)  # g = h - C q̇ (one Pinocchio pass fewer)
 
     def friction_torque(self, dq: np.ndarray) -> np.ndarray:
         """Joint friction the controller models: ``d q̇ + f_c tanh(q̇ / v_s)``, N m, ``(n,)``.

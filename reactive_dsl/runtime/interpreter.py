@@ -420,8 +420,9 @@ class Interpreter:
         self.x_ref[:] = self.otg.x_next
         self.dx_ref[:] = self.otg.dx_next
         tau_meas = measurements.tau if measurements is not None else None
+        fric = r.friction_torque_into(dq, self._fric)
         if tau_meas is not None:
-            self.observer.update(dq, tau_meas, J)
+            self.observer.update(dq, tau_meas, J, fric)
             push_force(self.force_estimate, self.push_force)
         if self._compliance is not None:
             self._compliance.apply(self.push_force, self.x_ref, self.dx_ref)
@@ -445,7 +446,7 @@ class Interpreter:
         scale = min(max(norm / FORCE_DEADBAND_N - 1.0, 0.0), 1.0)
         np.multiply(self.observer.wrench, scale, out=w)
         np.matmul(J.T, w, out=tc_)
-        np.subtract(r.friction_torque_into(dq, self._fric), tc_, out=tc_)
+        np.subtract(fric, tc_, out=tc_)
         p[s["tau_f"]] = tc_
         p[s["frame_pos"]] = r.pos.ravel()
         p[s["frame_rot"]] = r.rot.ravel()
