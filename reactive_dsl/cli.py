@@ -19,6 +19,7 @@ from rich.console import Console
 from rich.text import Text
 
 from reactive_dsl import __version__
+from reactive_dsl.cli_robot import CameraOpt, ElbowOpt, RobotOpt, TcpOpt, choose, facts_of
 from reactive_dsl.language import Diagnostic, Program, Span, check, format_program, has_errors
 from reactive_dsl.lint import lint as run_lint
 
@@ -166,16 +167,26 @@ def check_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
     raise typer.Exit(EXIT_BAD_INPUT if bad else EXIT_OK)
 
 
-def _bundled_facts():
-    """The bundled robot and scene for the robot-aware rules (loaded on first use)."""
-    from reactive_dsl.robot.facts import scene_facts
-
-    return scene_facts()
-
-
 @app.command("lint")
-def lint_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
-    """Check programs, then lint them against the bundled robot and scene (exit 1 on errors)."""
+def lint_cmd(
+    files: FilesArg,
+    fmt: FormatOpt = OutputFormat.text,
+    robot: RobotOpt = None,
+    tcp: TcpOpt = None,
+    elbow: ElbowOpt = None,
+    camera: CameraOpt = None,
+) -> None:
+    """Check programs, then lint them against the robot and scene (exit 1 on lint errors).
+
+    The robot is the bundled arm in its scene unless --robot names another.
+    """
+    from reactive_dsl.errors import RobotModelError
+
+    try:
+        facts = facts_of(choose(robot, tcp, elbow, camera))
+    except RobotModelError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT) from None
     results: list[tuple[Source, list[Diagnostic]]] = []
     bad_input = failed = False
     for src in map(read_source, files):
@@ -183,7 +194,7 @@ def lint_cmd(files: FilesArg, fmt: FormatOpt = OutputFormat.text) -> None:
         if program is None:
             bad_input = True
         else:
-            diagnostics = diagnostics + run_lint(program, _bundled_facts())
+            diagnostics = diagnostics + run_lint(program, facts)
             failed = failed or has_errors(diagnostics)
         results.append((src, diagnostics))
     print_diagnostics(results, fmt)

@@ -27,6 +27,7 @@ from reactive_dsl.cli import (
     stderr,
     stdout,
 )
+from reactive_dsl.cli_robot import CameraOpt, ElbowOpt, RobotOpt, TcpOpt, choose
 from reactive_dsl.errors import ReactiveDSLError
 
 
@@ -207,11 +208,14 @@ def explain_cmd(
     cycle: Annotated[
         int | None, typer.Option("--cycle", help="Control cycle of the trace to explain.")
     ] = None,
+    robot: RobotOpt = None,
+    tcp: TcpOpt = None,
+    elbow: ElbowOpt = None,
+    camera: CameraOpt = None,
 ) -> None:
     """Show the compiled QP problem, or why the arm did what it did at one cycle of a run."""
     from reactive_dsl.compile import CompileOptions, compile_program
     from reactive_dsl.report.explain import explain_cycle, explain_program, trace_matches
-    from reactive_dsl.robot import Robot
 
     if (trace is None) != (cycle is None):
         raise _fail("--trace DIR and --cycle K go together")
@@ -237,7 +241,9 @@ def explain_cmd(
             except (OSError, ValueError):
                 robust = None
     try:
-        tc = compile_program(program, Robot.bundled(), CompileOptions(robust=robust))
+        tc = compile_program(
+            program, choose(robot, tcp, elbow, camera).robot, CompileOptions(robust=robust)
+        )
     except ReactiveDSLError as e:
         raise _fail(str(e)) from None
     if data is None:

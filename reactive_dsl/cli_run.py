@@ -28,6 +28,7 @@ from reactive_dsl.cli import (
     stderr,
     stdout,
 )
+from reactive_dsl.cli_robot import CameraOpt, ElbowOpt, RobotOpt, TcpOpt, choose
 from reactive_dsl.errors import ReactiveDSLError
 
 
@@ -115,9 +116,10 @@ def run_cmd(
         float | None, typer.Option("--duration", help="Simulated seconds (default: timeout + 2).")
     ] = None,
     backend: Annotated[str, typer.Option("--backend", help="QP backend (CasADi conic).")] = "daqp",
-    robot: Annotated[
-        Path | None, typer.Option("--robot", help="A user's MJCF/URDF (not supported yet).")
-    ] = None,
+    robot: RobotOpt = None,
+    tcp: TcpOpt = None,
+    elbow: ElbowOpt = None,
+    camera: CameraOpt = None,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
 ) -> None:
     """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
@@ -128,11 +130,16 @@ def run_cmd(
     if program is None:
         print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
-    if robot is not None:
+    try:
+        choice = choose(robot, tcp, elbow, camera)
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    if choice.scene is None:
         stderr.print(
             Text(
-                "error: --robot is not supported by `rtask run` yet; the bundled arm is used "
-                "by default",
+                f"error: {choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and "
+                "explain take a URDF; a real arm runs it through the embedding API)",
                 style="bold red",
             )
         )
@@ -147,6 +154,8 @@ def run_cmd(
         seed=seed,
         duration=duration,
         perception=perception.value,
+        scene=None if choice.bundled else str(choice.scene),
+        eye_camera=choice.frames["camera"] or "camera",
     )
     try:
         with Progress(
@@ -162,7 +171,7 @@ def run_cmd(
             def progress(t: float, total: float) -> None:
                 bar.update(task, completed=t, total=total, t=t)
 
-            result = run_program(program, cfg, progress=progress)
+            result = run_program(program, cfg, robot=choice.robot, progress=progress)
     except ReactiveDSLError as e:
         stderr.print(Text(f"error: {e}", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT) from None

@@ -230,7 +230,8 @@ class _Replay:
 
         self.mj = mujoco
         scene = getattr(config, "scene", None)
-        self.sim = Sim(scene) if scene else Sim()
+        eye = getattr(config, "eye_camera", "camera") or "camera"
+        self.sim = Sim(scene, eye_camera=eye) if scene else Sim()
         m = self.model = self.sim.model
         self.data = self.sim.data
         names = trace.get("joint_names")
@@ -242,9 +243,9 @@ class _Replay:
         self.obj_adr = self._object_qpos(program, trace)
         self.fingers = self._fingers()
         self.ext_cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "external")
-        self.eye_cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "camera")
+        self.eye_cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, eye)
         if self.eye_cam < 0:
-            raise RenderError("the scene has no eye-in-hand <camera name='camera'>")
+            raise RenderError(f"the scene has no eye-in-hand <camera name='{eye}'>")
         w, h = (int(v) for v in m.cam_resolution[self.eye_cam])
         self.eye_size = (w, h) if w > 1 and h > 1 else (320, 240)
         self.eye_fovy = float(m.cam_fovy[self.eye_cam])

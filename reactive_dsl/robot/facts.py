@@ -37,7 +37,7 @@ class SceneFacts:
     Attributes:
         robot: The controller's model.
         start: Frame name -> world position at the start pose (``q_home``), m.
-        objects: The scene's free bodies by name.
+        objects: The scene's free bodies by name (None: no scene is known).
         designated_object: Name behind the target ``object``, or None.
         table_top_z: Height of the highest static support surface under the objects, m.
         shoulder: World position of the second joint's axis (the centre of the workspace), m.
@@ -48,7 +48,7 @@ class SceneFacts:
 
     robot: Robot
     start: dict[str, np.ndarray]
-    objects: dict[str, SceneObject] = field(default_factory=dict)
+    objects: dict[str, SceneObject] | None = field(default_factory=dict)
     designated_object: str | None = None
     table_top_z: float | None = None
     shoulder: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -58,6 +58,8 @@ class SceneFacts:
 
     def target_position(self, name: str) -> np.ndarray | None:
         """Rest position of a scene object (``object`` = the designated one), or None."""
+        if self.objects is None:
+            return None
         if name == "object":
             name = self.designated_object or ""
         obj = self.objects.get(name)
@@ -125,8 +127,17 @@ def _facts_cached(scene: str) -> SceneFacts:
     return _build(Robot.from_file(scene) if scene != str(SCENE_PATH) else Robot.bundled(), scene)
 
 
-def _build(robot: Robot, scene: str | os.PathLike[str]) -> SceneFacts:
-    objects, designated, table = _scene_objects(Path(scene))
+def facts_for(robot: Robot, scene: str | os.PathLike[str] | None) -> SceneFacts:
+    """Facts about ``robot`` in ``scene`` (None: a robot without a scene, e.g. a URDF; the
+    rules about scene objects and the table are skipped then)."""
+    return _build(robot, scene)
+
+
+def _build(robot: Robot, scene: str | os.PathLike[str] | None) -> SceneFacts:
+    if scene is None:
+        objects, designated, table = None, None, None
+    else:
+        objects, designated, table = _scene_objects(Path(scene))
     shoulder, reach = _reach(robot)
     robot.update(robot.q_home, np.zeros(robot.n))
     start = {name: robot.pos[robot.frame_index(name)].copy() for name in robot.frames}

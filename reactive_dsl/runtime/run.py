@@ -42,6 +42,8 @@ class RunConfig:
     camera_latency_s: float = 0.05
     truth_noise_px: float = 1.0
     q0: tuple[float, ...] | None = None  # arm start (default: the scene's `home` keyframe)
+    scene: str | None = None  # MJCF scene to simulate (default: the bundled one)
+    eye_camera: str = "camera"  # the scene's eye-in-hand camera
     placements: dict[str, tuple[float, float, float]] = field(default_factory=dict)
 
 
@@ -90,7 +92,10 @@ def run_program(
     robot = robot or Robot.bundled()
     scenario = load_scenario(cfg.scenario)
     if sim is None:
+        extra = {} if cfg.scene is None else {"scene": cfg.scene}
         sim = Sim(
+            **extra,
+            eye_camera=cfg.eye_camera,
             scenario=scenario,
             seed=cfg.seed,
             camera=cfg.perception == "camera",

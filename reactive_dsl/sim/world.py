@@ -201,6 +201,8 @@ class Sim:
         dq_noise_std: Standard deviation of the Gaussian noise on measured ``dq``, rad/s.
         kp: Servo stiffness per arm joint, N m/rad (default: the scene's ``biasprm``).
         kd: Servo damping per arm joint, N m s/rad (default: the scene's ``biasprm``).
+        eye_camera: Name of the eye-in-hand ``<camera>`` (and of the site with its OpenCV pose,
+            if the scene has one).
         placements: Start positions (world, m) of free bodies, e.g. ``{"orange": (0.45,
             0.25, 0.04)}``, applied by every :meth:`reset` instead of the keyframe's.
 
@@ -236,6 +238,7 @@ class Sim:
         kp: ArrayLike | None = None,
         kd: ArrayLike | None = None,
         placements: dict[str, ArrayLike] | None = None,
+        eye_camera: str = EYE_CAMERA,
     ) -> None:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
@@ -321,14 +324,15 @@ class Sim:
         self._cam_period = 1.0 / self.camera_rate_hz
         self._next_capture = 0.0
         self._pending: deque[CameraFrame] = deque()
-        self._eye_site = self._names[mujoco.mjtObj.mjOBJ_SITE].get(EYE_CAMERA, -1)
-        self._eye_cam = self._names[mujoco.mjtObj.mjOBJ_CAMERA].get(EYE_CAMERA, -1)
+        self.eye_camera = eye_camera
+        self._eye_site = self._names[mujoco.mjtObj.mjOBJ_SITE].get(eye_camera, -1)
+        self._eye_cam = self._names[mujoco.mjtObj.mjOBJ_CAMERA].get(eye_camera, -1)
         self._renderer: Any = None
         self._external: dict[tuple[int, int], Any] = {}
         self._external_opt: Any = None
         if self.camera_enabled:
             if self._eye_cam < 0:
-                raise RenderError(f"{scene}: the scene has no <camera name='{EYE_CAMERA}'>")
+                raise RenderError(f"{scene}: the scene has no <camera name='{eye_camera}'>")
             self._renderer = self._make_eye_renderer()
         self.reset()
 
@@ -621,7 +625,7 @@ class Sim:
                 d.site_xmat[self._eye_site].reshape(3, 3).copy(),
             )
         if self._eye_cam < 0:
-            raise KeyError(f"the scene has no camera or site '{EYE_CAMERA}'")
+            raise KeyError(f"the scene has no camera or site '{self.eye_camera}'")
         R = d.cam_xmat[self._eye_cam].reshape(3, 3) * np.array([1.0, -1.0, -1.0])
         return d.cam_xpos[self._eye_cam].copy(), R
 

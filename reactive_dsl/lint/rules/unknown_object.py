@@ -13,8 +13,8 @@ from reactive_dsl.lint.rule import Rule
 
 def _check(program: Program, facts: Any) -> Iterator[Diagnostic]:
     target = program.instruction.target
-    if getattr(target, "kind", None) != "object":
-        return
+    if getattr(target, "kind", None) != "object" or facts.objects is None:
+        return  # not an object, or no scene to look it up in (a URDF robot)
     if facts.target_position(target.name) is not None:
         return
     names = sorted(facts.objects)
