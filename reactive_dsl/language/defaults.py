@@ -8,7 +8,7 @@ defaults the trajectory generator (eq. 2) uses when no `speed`/`accel` modifier 
 
 from __future__ import annotations
 
-from reactive_dsl.language.units import Dimension
+from reactive_dsl.language.units import SI_SYMBOL, Dimension
 
 #: Cartesian speed bound of the TCP when no `speed` modifier is given, m/s.
 SPEED_MAX_M_S = 0.3
@@ -35,15 +35,6 @@ ROBUST_WALL_M_S = 0.001
 #: Frames a `wall` constrains when it has no `for` list.
 WALL_BODIES: tuple[str, ...] = ("tcp", "elbow")
 
-#: Unit of a bare number, by the dimension its parameter expects.
-BARE_UNIT: dict[Dimension, str] = {
-    Dimension.LENGTH: "m",
-    Dimension.TIME: "s",
-    Dimension.ANGLE: "rad",
-    Dimension.PIXEL: "px",
-    Dimension.PIXEL_RATE: "px/s",
-    Dimension.SPEED: "m/s",
-    Dimension.ACCEL: "m/s^2",
-    Dimension.MASS: "kg",
-    Dimension.DAMPING: "N*s/m",
-}
+#: Unit of a bare number, by the dimension its parameter expects: always the SI (or pixel) unit
+#: the package computes in.
+BARE_UNIT: dict[Dimension, str] = dict(SI_SYMBOL)

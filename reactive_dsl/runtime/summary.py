@@ -4,6 +4,17 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict
 
+#: The keys DESIGN.md fixes for ``summary.json`` (a contract other tools read: extend, never
+#: rename). Written out literally, so a renamed field fails the tests.
+CONTRACT_KEYS: frozenset[str] = frozenset(
+    {
+        "success", "outcome", "robust", "cycles", "sim_time_s", "final_position_error_m",
+        "cycle_us", "qp_us", "qp_infeasible_cycles", "wall_min_margin_m",
+        "visibility_min_margin_px", "frames_target_outside", "joint_limit_violations",
+        "torque_limit_violations", "max_push_N",
+    }
+)  # fmt: skip
+
 
 class Stats(BaseModel):
     """Wall-time statistics, µs."""

@@ -9,15 +9,11 @@ import numpy as np
 from typer.testing import CliRunner
 
 from reactive_dsl.cli import app
+from reactive_dsl.runtime.summary import CONTRACT_KEYS
 from reactive_dsl.runtime.trace import load_trace
 
 ROOT = Path(__file__).resolve().parents[2]
-DESIGN_KEYS = {
-    "success", "outcome", "robust", "cycles", "sim_time_s", "final_position_error_m",
-    "cycle_us", "qp_us", "qp_infeasible_cycles", "wall_min_margin_m",
-    "visibility_min_margin_px", "frames_target_outside", "joint_limit_violations",
-    "torque_limit_violations", "max_push_N",
-}  # fmt: skip
+DESIGN_KEYS = CONTRACT_KEYS
 
 runner = CliRunner()
 

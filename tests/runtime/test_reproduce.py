@@ -9,13 +9,9 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from reactive_dsl.cli import app
+from reactive_dsl.runtime.summary import CONTRACT_KEYS
 
-DESIGN_KEYS = {
-    "success", "outcome", "robust", "cycles", "sim_time_s", "final_position_error_m",
-    "cycle_us", "qp_us", "qp_infeasible_cycles", "wall_min_margin_m",
-    "visibility_min_margin_px", "frames_target_outside", "joint_limit_violations",
-    "torque_limit_violations", "max_push_N",
-}  # fmt: skip
+DESIGN_KEYS = CONTRACT_KEYS
 
 
 def test_reproduce_short_horizon(tmp_path: Path) -> None:
