@@ -69,6 +69,7 @@ _ALL = (
     Code("L312", "bound-beyond-robot", "warning", "a speed/accel bound the joints cannot reach"),
     Code("L313", "unknown-object", "error", "the target names no object of the scene"),
     Code("L314", "no-camera", "error", "`keep_visible` on a robot without a camera"),
+    Code("L315", "unknown-frame", "error", "a wall binds a frame the robot does not have"),
 )
 
 #: Every code by identifier.

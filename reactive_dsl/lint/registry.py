@@ -17,6 +17,7 @@ from reactive_dsl.lint.rules import (
     target_out_of_reach,
     tolerance_unresolvable,
     track_fixed_point,
+    unknown_frame,
     unknown_object,
 )
 
@@ -36,4 +37,5 @@ RULES: tuple[Rule, ...] = (
     bound_beyond_robot.RULE,
     unknown_object.RULE,
     no_camera.RULE,
+    unknown_frame.RULE,
 )
