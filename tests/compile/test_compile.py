@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pinocchio as pin
@@ -159,3 +161,12 @@ def test_tracking_cost_minimiser_tracks_the_planned_next_state(robot: Robot) -> 
     res = tc.qp.solve()
     assert res.status == "optimal"
     np.testing.assert_allclose(J @ res.u + drift, target_acc, atol=1e-3)
+
+
+@pytest.mark.parametrize(
+    "path", sorted((Path(__file__).resolve().parents[2] / "programs").glob("*.task")),
+    ids=lambda p: p.name,
+)  # fmt: skip
+def test_every_example_program_compiles_for_the_bundled_arm(robot: Robot, path: Path) -> None:
+    tc = compile_program(parse(path.read_text(encoding="utf-8")), robot)
+    assert tc.qp.m > 0
