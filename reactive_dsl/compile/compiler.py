@@ -118,7 +118,14 @@ def compile_program(
 
     families: list[Family] = [
         JointInvariantBounds("joint invariant bounds", None, "", True, "(3), (8e)"),
-        TorqueLimits("torque limits", None, "", True, "(8d), (8f), (29)"),
+        TorqueLimits(
+            "torque limits",
+            None,
+            "",
+            True,
+            "(8d), (8f), (29)",
+            friction_uncertainty=errors.friction_spread,
+        ),
         TaskVelocityBounds(
             "task velocity",
             ins.speed.span if ins.speed else None,

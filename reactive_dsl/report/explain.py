@@ -96,9 +96,7 @@ def _family_entry(controller: Any, family: Any, objective: bool = False) -> dict
             rows = {"start": None, "stop": None, "count": 0}
     params = dict(family.parameters())
     e = controller.errors
-    if isinstance(family, TorqueLimits):  # the spread is a QP parameter, set by `robust`
-        params["friction_uncertainty"] = e.friction_spread
-    elif isinstance(family, WallConstraint) and controller.robust:
+    if isinstance(family, WallConstraint) and controller.robust:
         params.update(robust_position_error_m=e.wall_m, robust_velocity_error_m_s=e.wall_m_s)
     elif isinstance(family, KeepVisibleConstraint) and controller.robust:
         params.update(
