@@ -409,8 +409,13 @@ class Interpreter:
         if st.done:
             # stop where the outcome was decided: the planner brakes to standstill there
             if not self._stop_set:
+                # hold the pose the outcome found (position and orientation): an orientation
+                # goal the arm could not reach kept the QP pushing into the null space
                 self._stop_set = True
                 self._stop_at[:] = pos
+                self.R_goal[:] = R
+                np.matmul(R, self.R_goal.T, out=self._Rtmp)
+                self.x[3:] = pin.log3(self._Rtmp)
             self.goal[:3] = self._stop_at
         # Ruckig from the measured state and the acceleration last commanded
         self._scale_speed()
