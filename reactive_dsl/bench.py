@@ -11,6 +11,7 @@ Measured (issue targets in ``docs/performance.md``):
 - ``realtime_factor_truth`` / ``realtime_factor_camera``: simulated / wall seconds of whole runs;
 - ``scaling``: step p50 against the number of QP rows (1 ... 50 walls on TCP and elbow, up
   to 119 rows);
+- ``scaling_dof``: step p50 of a reach with a wall on synthetic 7- and 14-joint chains;
 - ``backends``: step p50 and non-optimal stage-1 cycles per available QP backend;
 - ``alloc_bytes_per_step``: bytes allocated per step after warm-up (tracemalloc).
 """
@@ -153,6 +154,66 @@ def mink_cycle_us(cycles: int = 1500) -> dict[str, float] | None:
     return _stats(times[100:] / 1000)
 
 
+def chain_mjcf(n: int) -> str:
+    """A synthetic ``n``-joint arm (alternating z/y axes, 0.9 m long) with tcp/elbow sites."""
+    link = 0.9 / n
+    body, close = "", ""
+    for i in range(n):
+        axis = "0 0 1" if i % 2 == 0 else "0 1 0"
+        pos = "0 0 0.1" if i == 0 else f"0 0 {link:.4f}"
+        site = '<site name="elbow" size="0.01"/>' if i == n // 2 else ""
+        body += (
+            f'<body name="l{i}" pos="{pos}"><joint name="j{i}" axis="{axis}" range="-2.8 2.8" '
+            f'damping="0.3" armature="0.05"/><geom type="capsule" fromto="0 0 0 0 0 {link:.4f}" '
+            f'size="0.03" mass="{max(0.3, 3.0 - 0.2 * i):.2f}"/>{site}'
+        )
+        close += "</body>"
+    tip = f'<site name="tcp" pos="0 0 {link:.4f}" size="0.01"/>'
+    acts = "".join(
+        f'<general joint="j{i}" gainprm="1" biastype="affine" biasprm="0 -300 -30" '
+        'forcerange="-150 150"/>'
+        for i in range(n)
+    )
+    home = " ".join("0.3" if i % 2 else "0" for i in range(n))
+    limits = " ".join(["2"] * n), " ".join(["10"] * n)
+    return (
+        '<mujoco><compiler angle="radian"/><option timestep="0.001"/><custom>'
+        f'<numeric name="dq_max" data="{limits[0]}"/><numeric name="ddq_max" data="{limits[1]}"/>'
+        f'</custom><worldbody><body name="base">{body}{tip}{close}</body></worldbody>'
+        f'<actuator>{acts}</actuator><keyframe><key name="home" qpos="{home}"/></keyframe>'
+        "</mujoco>"
+    )
+
+
+def dof_scaling(dofs: tuple[int, ...], cycles: int) -> list[dict[str, float]]:
+    """Step p50 of a reach with a wall on synthetic chains (the plant is the integrator (1))."""
+    import tempfile
+    from pathlib import Path
+
+    from reactive_dsl.runtime import Interpreter, Measurements
+
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in dofs:
+            path = Path(tmp) / f"chain{n}.xml"
+            path.write_text(chain_mjcf(n))
+            robot = Robot.from_file(path, camera=None)
+            robot.update(robot.q_home, np.zeros(n))
+            x, y, z = robot.pos[robot.frame_index("tcp")]
+            prog = parse(f"reach [{x + 0.1:.3f}, {y + 0.1:.3f}, {z - 0.1:.3f}] wall z >= 0.05")
+            ctrl = Interpreter(prog, robot)
+            m = Measurements()
+            q, dq = robot.q_home.copy(), np.zeros(n)
+            times = np.zeros(cycles)
+            for k in range(cycles):
+                t0 = time.perf_counter_ns()
+                cmd = ctrl.step(q, dq, m, k * TS)
+                times[k] = time.perf_counter_ns() - t0
+                q[:], dq[:] = cmd.q_ref, cmd.dq_ref
+            out.append({"dof": n, "rows": ctrl.tc.qp.m, "p50": float(np.median(times[50:]) / 1000)})
+    return out
+
+
 def realtime_factor(perception: str) -> float:
     from reactive_dsl.runtime.run import RunConfig, run_program
 
@@ -211,6 +272,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "realtime_factor_truth": realtime_factor("truth"),
         "realtime_factor_camera": realtime_factor("camera"),
         "scaling": scaling,
+        "scaling_dof": dof_scaling((7, 14) if not quick else (7,), cycles // 2),
         "backends": backends,
         "alloc_bytes_per_step": _alloc_per_step(main["ctrl"], main["sim"], main["meas"]),
     }

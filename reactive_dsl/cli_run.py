@@ -215,6 +215,8 @@ def bench_cmd(
         t.add_row("ratio ours / mink (p50)", f"{r['ratio_vs_mink']:.2f}", "", "")
     for sc in r["scaling"]:
         t.add_row(f"step, {sc['walls']} walls ({sc['rows']} rows)", f"{sc['p50']:.1f}", "", "")
+    for sc in r["scaling_dof"]:
+        t.add_row(f"step, {sc['dof']}-joint chain ({sc['rows']} rows)", f"{sc['p50']:.1f}", "", "")
     for name, b in r["backends"].items():
         if "error" in b:
             t.add_row(f"backend {name}", "error", "", b["error"][:40])

@@ -23,3 +23,4 @@ def test_bench_quick_writes_the_contract_keys(tmp_path: Path) -> None:
     assert set(r["components_us"]) == {"kinematics", "otg", "qp_data", "stage1", "stage2", "other"}
     assert all(v > 0 for v in r["step_us"].values())
     assert r["scaling"][0]["rows"] < r["scaling"][-1]["rows"]
+    assert r["scaling_dof"][0]["dof"] == 7 and r["scaling_dof"][0]["p50"] > 0
