@@ -36,7 +36,7 @@ class MomentumObserver:
         wrench: Estimated TCP wrench ``[f; m]`` in world axes, ``(6,)`` N and N m.
     """
 
-    def __init__(self, robot, Ts: float, gain: float = 40.0, damping: float = 1e-3) -> None:
+    def __init__(self, robot, Ts: float, gain: float = 80.0, damping: float = 1e-3) -> None:
         n = robot.n
         self.robot = robot
         self.Ts = float(Ts)

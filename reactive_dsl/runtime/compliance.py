@@ -12,9 +12,10 @@ import numpy as np
 
 from reactive_dsl.control.admittance import Admittance
 
-#: Forces below this (N) are treated as estimation error. On the bundled arm the observer reads
-#: up to ~5 N at the TCP during free motion (friction and discretisation mismatch); letting that
-#: through makes the admittance push along the motion (positive feedback).
+#: Forces below this (N) are treated as estimation error. On the bundled arm the observer (at
+#: 80 1/s) reads up to ~4 N at the TCP during free motion (friction and discretisation
+#: mismatch); letting that through makes the admittance push along the motion (positive
+#: feedback).
 FORCE_DEADBAND_N = 6.0
 
 

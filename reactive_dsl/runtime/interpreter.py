@@ -447,8 +447,10 @@ class Interpreter:
         w = self._push_wrench
         f_est = self.force_estimate
         norm = float(np.sqrt(f_est @ f_est))
-        # all of the wrench once the force is a push (ramped in over one more deadband width)
-        scale = min(max(norm / FORCE_DEADBAND_N - 1.0, 0.0), 1.0)
+        # all of the wrench once the force is a push, ramped in over the last 20 % below the
+        # deadband (a ramp above it left part of a push uncompensated: a 10 N push then
+        # pushed the arm 20 mm through a wall the QP believed it was braking for)
+        scale = min(max((norm / FORCE_DEADBAND_N - 0.8) / 0.2, 0.0), 1.0)
         np.multiply(self.observer.wrench, scale, out=w)
         np.matmul(J.T, w, out=tc_)
         np.subtract(fric, tc_, out=tc_)
