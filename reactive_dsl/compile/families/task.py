@@ -109,9 +109,7 @@ class MinJointVelocity(Family):
     """Stage 2 (12): minimise ``‖q̇_{k+1}‖²_W``, ``W = diag(q̇_max⁻²)``, keeping ``J u = J u⁰``.
 
     ``Q_u = Ts² W`` and ``g_u = Ts W q̇`` (paper), plus ``(n_b − 1) Ts² W`` so that a
-    null-space velocity is braked over ``n_b`` cycles instead of one, plus a weak pull towards
-    the start posture ``Ts² W K_p (q − q_home)``; scaled by ``1/Ts²``. The minimiser is the
-    null-space acceleration ``−(q̇/Ts + K_p (q − q_home))/n_b``.
+    null-space velocity is braked over ``n_b`` cycles instead of one; scaled by ``1/Ts²``.
     """
 
     #: Cycles over which stage 2 removes a null-space velocity (1 = the paper's dead-beat
@@ -120,23 +118,11 @@ class MinJointVelocity(Family):
     #: it over 10 cycles (40 ms) adds ``(n_b − 1) Ts² uᵀWu`` to (12) and does not.
     brake_cycles: float = 10.0
 
-    #: Null-space pull towards the start posture ``q_home`` (1/s²). Measured: a push that
-    #: stretched the arm straight left it at the elbow singularity, where moving the TCP back
-    #: needs a bend that the task Jacobian does not see (it is in its first-order null space);
-    #: with this term stage 2 bends the elbow back and the task recovers. 0 gives the paper's
-    #: stage 2.
-    posture_gain: float = 0.0
-
     def cost(self, ctx: CompileContext) -> tuple[ca.SX, ca.SX]:
         w = 1.0 / np.asarray(ctx.robot.dq_max, dtype=float) ** 2
         H2 = ca.SX(np.diag(self.brake_cycles * w))
-        q_home = np.asarray(ctx.robot.q_home, dtype=float)
-        g2 = ca.SX(w) * (ctx.dq / ctx.Ts + self.posture_gain * (ctx.q - q_home))
+        g2 = ca.SX(w) * ctx.dq / ctx.Ts
         return H2, g2
 
     def parameters(self) -> dict:
-        return {
-            "W": "diag(dq_max^-2)",
-            "brake_cycles": self.brake_cycles,
-            "posture_gain_1_s2": self.posture_gain,
-        }
+        return {"W": "diag(dq_max^-2)", "brake_cycles": self.brake_cycles}
