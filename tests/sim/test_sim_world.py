@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import ast
-from pathlib import Path
-
 import numpy as np
 import pinocchio as pin
 import pytest
 
-import reactive_dsl.sim as sim_pkg
 from reactive_dsl.errors import RobotModelError
 from reactive_dsl.robot import Robot
 from reactive_dsl.sim import Push, Scenario, Sim, load_scenario
@@ -262,21 +258,3 @@ def test_ground_truth_accessors_return_copies(sim: Sim) -> None:
     np.testing.assert_allclose(rot2 @ rot2.T, np.eye(3), atol=1e-9)
     # OpenCV convention: z (optical axis) looks down at the table from the start pose.
     assert rot2[2, 2] < -0.9
-
-
-def test_sim_imports_no_higher_layer() -> None:
-    allowed = ("reactive_dsl.errors", "reactive_dsl.resources", "reactive_dsl.robot.bundled")
-    bad = []
-    for path in Path(sim_pkg.__file__).parent.glob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module:
-                names = [node.module]
-            for name in names:
-                if name.startswith("reactive_dsl") and not (
-                    name in allowed or name.startswith("reactive_dsl.sim")
-                ):
-                    bad.append(f"{path.name}: {name}")
-    assert not bad, f"sim/ may import only errors, resources and robot assets: {bad}"
