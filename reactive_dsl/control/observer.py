@@ -18,8 +18,10 @@ The TCP force is then the least-squares solution of ``Jᵀ [f; m] = r`` (``J`` t
 
 from __future__ import annotations
 
-import cv2
+import casadi as ca
 import numpy as np
+
+from reactive_dsl.control.qp import BoundFunction
 
 
 class MomentumObserver:
@@ -46,13 +48,48 @@ class MomentumObserver:
         self.wrench = np.zeros(6)
         self._integral = np.zeros(n)
         self._p0 = np.zeros(n)
-        self._p = np.zeros(n)
-        self._known = np.zeros(n)
         self._fric = np.zeros(n)
-        self._A = np.zeros((6, 6))
-        self._b = np.zeros((6, 1))
-        self._w = np.zeros((6, 1))
+        self._build(n)
         self._started = False
+
+    def _build(self, n: int) -> None:
+        """One CasADi Function for a whole observer step, called through its zero-copy buffer.
+
+        Inputs are bound to preallocated arrays (the robot's ``M``, ``C``, ``g`` and private
+        copies of the cycle's data); numpy matrices are row-major, CasADi's column-major, so
+        the bound ``C`` reads as ``Cᵀ`` and the bound ``(6, n)`` Jacobian as ``Jᵀ`` — exactly
+        what the formulas need. (Fifteen numpy calls per cycle cost ~3x more.)
+        """
+        r = self.robot
+        M = ca.SX.sym("M", n, n)  # symmetric: its transpose is itself
+        CT = ca.SX.sym("CT", n, n)
+        g, dq, tau, fric = (ca.SX.sym(nm, n) for nm in ("g", "dq", "tau", "fric"))
+        JT = ca.SX.sym("JT", n, 6)
+        p0, integ, resid = (ca.SX.sym(nm, n) for nm in ("p0", "integral", "residual"))
+        known = CT @ dq + tau - g - fric + resid
+        integ_new = integ + self.Ts * known
+        resid_new = self.gain * (M @ dq - p0 - integ_new)
+        A = JT.T @ JT + self.damping * ca.SX.eye(6)
+        w = ca.solve(A, JT.T @ resid_new)
+        fn = ca.Function(
+            "momentum_observer",
+            [M, CT, g, dq, tau, fric, JT, p0, integ, resid],
+            [resid_new, integ_new, w],
+        )
+        self._fn = BoundFunction(fn)
+        self._dq = np.zeros(n)
+        self._tau = np.zeros(n)
+        self._jac = np.zeros((6, n))
+        self._resid_out = np.zeros(n)
+        self._integ_out = np.zeros(n)
+        for i, arr in enumerate(
+            [r.M, r.C, r.g, self._dq, self._tau, self._fric, self._jac, self._p0,
+             self._integral, self.residual]
+        ):  # fmt: skip
+            self._fn.arg(i, arr.reshape(-1) if arr.ndim > 1 else arr)
+        self._fn.res(0, self._resid_out)
+        self._fn.res(1, self._integ_out)
+        self._fn.res(2, self.wrench)
 
     def reset(self) -> None:
         self._started = False
@@ -79,31 +116,21 @@ class MomentumObserver:
         """
         r = self.robot
         r.update_dynamics_terms()
-        np.matmul(r.M, dq, out=self._p)
+        self._dq[:] = dq
         if not self._started:
             self._started = True
-            self._p0[:] = self._p
+            np.matmul(r.M, dq, out=self._p0)
             self._integral[:] = 0.0
             self.residual[:] = 0.0
             self.wrench[:] = 0.0
             return self.wrench
-        k = self._known
-        np.matmul(r.C.T, dq, out=k)
-        k += tau
-        k -= r.g
-        k -= r.friction_torque_into(dq, self._fric) if friction is None else friction
-        k += self.residual
-        self._integral += self.Ts * k
-        np.subtract(self._p, self._p0, out=self.residual)
-        self.residual -= self._integral
-        self.residual *= self.gain
-        # Least squares J^T w = r, damped: w = J (J^T J + λ I)^-1 r would be n x n; use the
-        # 6 x 6 normal equations of min |J^T w - r|^2 + λ|w|^2 instead.
-        A = self._A
-        np.matmul(jac, jac.T, out=A)
-        A.flat[::7] += self.damping  # the diagonal
-        np.matmul(jac, self.residual, out=self._b[:, 0])
-        # OpenCV's Cholesky solve: the normal matrix is SPD; ~3x cheaper than numpy's here
-        cv2.solve(A, self._b, self._w, cv2.DECOMP_CHOLESKY)
-        self.wrench[:] = self._w[:, 0]
+        self._tau[:] = tau
+        if friction is None:
+            r.friction_torque_into(dq, self._fric)
+        else:
+            self._fric[:] = friction
+        self._jac[:] = jac
+        self._fn.trigger()
+        self.residual[:] = self._resid_out
+        self._integral[:] = self._integ_out
         return self.wrench

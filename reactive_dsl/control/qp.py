@@ -271,6 +271,10 @@ class _Bound:
         return arr
 
 
+#: Public name of the zero-copy Function wrapper, for other per-cycle CasADi functions.
+BoundFunction = _Bound
+
+
 def _dense(x: ca.SX, shape: tuple[int, int], what: str) -> ca.SX:
     x = ca.SX(x)
     if x.shape != shape:
