@@ -7,7 +7,8 @@ Measured (issue targets in ``docs/performance.md``):
   other = observer, admittance, glue);
 - ``mink_us``: mink's per-cycle time (update + ``solve_ik`` with a FrameTask, configuration and
   velocity limits, DAQP) on the same arm without its fingers, tracking a moving target, in the
-  same process; ``ratio_vs_mink`` = our p50 / mink's p50 (None without mink);
+  same process, interleaved with ours in blocks of 50 cycles; ``ratio_vs_mink`` = our p50 /
+  mink's p50 (None without mink);
 - ``realtime_factor_truth`` / ``realtime_factor_camera``: simulated / wall seconds of whole runs;
 - ``scaling``: step p50 against the number of QP rows (1 ... 50 walls on TCP and elbow, up
   to 119 rows);
@@ -53,42 +54,66 @@ def _cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
-def _step_loop(program: str, robot: Robot, cycles: int, backend: str = "daqp") -> dict[str, Any]:
-    """Drive the sim with an Interpreter; time only ``step`` (truth target, no perception)."""
-    from reactive_dsl.compile import CompileOptions
-    from reactive_dsl.runtime import Interpreter, Measurements
-    from reactive_dsl.sim import Sim
+class _StepLoop:
+    """An Interpreter driving the sim; times only ``step`` (truth target, no perception)."""
 
-    sim = Sim()
-    ctrl = Interpreter(parse(program), robot, CompileOptions(backend=backend))
-    meas = sim.reset()
-    m = Measurements()
-    m.target_position = sim.body_position("orange")
-    m.target_velocity = np.zeros(3)
-    m.target_valid = True
-    total = np.zeros(cycles)
-    parts = np.zeros((cycles, 6))
-    not_optimal = 0
-    perf = time.perf_counter_ns
+    def __init__(self, program: str, robot: Robot, cycles: int, backend: str = "daqp") -> None:
+        from reactive_dsl.compile import CompileOptions
+        from reactive_dsl.runtime import Interpreter, Measurements
+        from reactive_dsl.sim import Sim
+
+        self.sim = Sim()
+        self.ctrl = Interpreter(parse(program), robot, CompileOptions(backend=backend))
+        self.meas = self.sim.reset()
+        m = self.m = Measurements()
+        m.target_position = self.sim.body_position("orange")
+        m.target_velocity = np.zeros(3)
+        m.target_valid = True
+        self.total = np.zeros(cycles)
+        self.parts = np.zeros((cycles, 6))
+        self.k = 0
+        self.not_optimal = 0
+
+    def run(self, count: int) -> None:
+        ctrl, sim, m, perf = self.ctrl, self.sim, self.m, time.perf_counter_ns
+        meas = self.meas
+        for _ in range(min(count, self.total.size - self.k)):
+            m.tau = meas.tau
+            t0 = perf()
+            cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
+            self.total[self.k] = perf() - t0
+            self.parts[self.k] = ctrl.timings
+            self.not_optimal += ctrl.last_result.status != "optimal"
+            self.k += 1
+            meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+        self.meas = meas
+
+    def result(self) -> dict[str, Any]:
+        warm = min(50, self.k // 10)
+        return {
+            "total_us": self.total[warm : self.k] / 1000,
+            "parts_us": self.parts[warm : self.k] / 1000,
+            "rows": self.ctrl.tc.qp.m,
+            "not_optimal": int(self.not_optimal),
+            "ctrl": self.ctrl,
+            "sim": self.sim,
+            "meas": self.m,
+        }
+
+
+def _interleave(loops: list[Any], cycles: int, block: int = 50) -> None:
+    """Run the loops round-robin in blocks, so machine drift hits all of them alike."""
     gc.collect()
-    for k in range(cycles):
-        m.tau = meas.tau
-        t0 = perf()
-        cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
-        total[k] = perf() - t0
-        parts[k] = ctrl.timings
-        not_optimal += ctrl.last_result.status != "optimal"
-        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
-    warm = min(50, cycles // 10)
-    return {
-        "total_us": total[warm:] / 1000,
-        "parts_us": parts[warm:] / 1000,
-        "rows": ctrl.tc.qp.m,
-        "not_optimal": int(not_optimal),
-        "ctrl": ctrl,
-        "sim": sim,
-        "meas": m,
-    }
+    for _ in range(0, cycles, block):
+        for loop in loops:
+            loop.run(block)
+
+
+def _step_loop(program: str, robot: Robot, cycles: int, backend: str = "daqp") -> dict[str, Any]:
+    loop = _StepLoop(program, robot, cycles, backend)
+    gc.collect()
+    loop.run(cycles)
+    return loop.result()
 
 
 def _alloc_per_step(ctrl: Any, sim: Any, m: Any, steps: int = 300) -> float:
@@ -113,45 +138,70 @@ def _alloc_per_step(ctrl: Any, sim: Any, m: Any, steps: int = 300) -> float:
     return allocated / steps
 
 
-def mink_cycle_us(cycles: int = 1500) -> dict[str, float] | None:
-    """mink's per-cycle time on the bundled arm without fingers; None if mink is absent."""
-    try:
+class _MinkLoop:
+    """mink (update + ``solve_ik``, FrameTask, configuration and velocity limits, DAQP) on the
+    bundled arm without its fingers, tracking a moving target."""
+
+    def __init__(self, cycles: int) -> None:
         import mink
         import mujoco
+
+        spec = mujoco.MjSpec.from_file(str(ARM_PATH))
+        for name in ("finger_left", "finger_right"):
+            spec.delete(spec.joint(name))
+        for e in list(spec.equalities):
+            spec.delete(e)
+        for a in list(spec.actuators):
+            if a.name == "gripper":
+                spec.delete(a)
+        for sn in list(spec.sensors):
+            if "finger" in sn.name:
+                spec.delete(sn)
+        model = spec.compile()
+        robot = Robot.bundled()
+        self.mink = mink
+        self.cfg = mink.Configuration(model)
+        self.cfg.update(robot.q_home)
+        self.task = mink.FrameTask("tcp", "site", position_cost=1.0, orientation_cost=1.0)
+        vmax = {name: float(v) for name, v in zip(robot.joint_names, robot.dq_max, strict=True)}
+        self.limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, vmax)]
+        T0 = self.cfg.get_transform_frame_to_world("tcp", "site")
+        self.rot, self.pos = T0.rotation(), T0.translation()
+        self.times = np.zeros(cycles)
+        self.k = 0
+
+    def run(self, count: int) -> None:
+        mink, perf = self.mink, time.perf_counter_ns
+        for _ in range(min(count, self.times.size - self.k)):
+            t = self.k * TS
+            offset = np.array([0.1 * np.sin(t), 0.1 * np.cos(t) - 0.1, 0.05 * np.sin(2 * t)])
+            target = mink.SE3.from_rotation_and_translation(self.rot, self.pos + offset)
+            t0 = perf()
+            self.task.set_target(target)
+            vel = mink.solve_ik(self.cfg, [self.task], TS, "daqp", damping=1e-3, limits=self.limits)
+            self.cfg.integrate_inplace(vel, TS)
+            self.times[self.k] = perf() - t0
+            self.k += 1
+
+    def result(self) -> dict[str, float]:
+        return _stats(self.times[100 : self.k] / 1000)
+
+
+def _mink_available() -> bool:
+    try:
+        import mink  # noqa: F401
     except ImportError:
+        return False
+    return True
+
+
+def mink_cycle_us(cycles: int = 1500) -> dict[str, float] | None:
+    """mink's per-cycle time alone; None if mink is absent."""
+    if not _mink_available():
         return None
-    spec = mujoco.MjSpec.from_file(str(ARM_PATH))
-    for name in ("finger_left", "finger_right"):
-        spec.delete(spec.joint(name))
-    for e in list(spec.equalities):
-        spec.delete(e)
-    for a in list(spec.actuators):
-        if a.name == "gripper":
-            spec.delete(a)
-    for s in list(spec.sensors):
-        if "finger" in s.name:
-            spec.delete(s)
-    model = spec.compile()
-    robot = Robot.bundled()
-    cfg = mink.Configuration(model)
-    cfg.update(robot.q_home)
-    task = mink.FrameTask("tcp", "site", position_cost=1.0, orientation_cost=1.0)
-    vmax = {name: float(v) for name, v in zip(robot.joint_names, robot.dq_max, strict=True)}
-    limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, vmax)]
-    T0 = cfg.get_transform_frame_to_world("tcp", "site")
-    rot, pos = T0.rotation(), T0.translation()
-    times = np.zeros(cycles)
-    perf = time.perf_counter_ns
-    for k in range(cycles):
-        t = k * TS
-        offset = np.array([0.1 * np.sin(t), 0.1 * np.cos(t) - 0.1, 0.05 * np.sin(2 * t)])
-        target = mink.SE3.from_rotation_and_translation(rot, pos + offset)
-        t0 = perf()
-        task.set_target(target)
-        vel = mink.solve_ik(cfg, [task], TS, "daqp", damping=1e-3, limits=limits)
-        cfg.integrate_inplace(vel, TS)
-        times[k] = perf() - t0
-    return _stats(times[100:] / 1000)
+    loop = _MinkLoop(cycles)
+    loop.run(cycles)
+    return loop.result()
 
 
 def chain_mjcf(n: int) -> str:
@@ -185,33 +235,54 @@ def chain_mjcf(n: int) -> str:
     )
 
 
+class _ChainLoop:
+    """A reach with a wall on a synthetic chain; the plant is the integrator (1)."""
+
+    def __init__(self, path: Any, cycles: int) -> None:
+        from reactive_dsl.runtime import Interpreter, Measurements
+
+        robot = Robot.from_file(path, camera=None)
+        n = robot.n
+        robot.update(robot.q_home, np.zeros(n))
+        x, y, z = robot.pos[robot.frame_index("tcp")]
+        prog = parse(f"reach [{x + 0.1:.3f}, {y + 0.1:.3f}, {z - 0.1:.3f}] wall z >= 0.05")
+        self.n = n
+        self.ctrl = Interpreter(prog, robot)
+        self.m = Measurements()
+        self.q, self.dq = robot.q_home.copy(), np.zeros(n)
+        self.times = np.zeros(cycles)
+        self.k = 0
+
+    def run(self, count: int) -> None:
+        ctrl, perf = self.ctrl, time.perf_counter_ns
+        for _ in range(min(count, self.times.size - self.k)):
+            t0 = perf()
+            cmd = ctrl.step(self.q, self.dq, self.m, self.k * TS)
+            self.times[self.k] = perf() - t0
+            self.q[:], self.dq[:] = cmd.q_ref, cmd.dq_ref
+            self.k += 1
+
+
 def dof_scaling(dofs: tuple[int, ...], cycles: int) -> list[dict[str, float]]:
-    """Step p50 of a reach with a wall on synthetic chains (the plant is the integrator (1))."""
+    """Step p50 of a reach with a wall on synthetic chains, interleaved in blocks."""
     import tempfile
     from pathlib import Path
 
-    from reactive_dsl.runtime import Interpreter, Measurements
-
-    out = []
     with tempfile.TemporaryDirectory() as tmp:
+        loops = []
         for n in dofs:
             path = Path(tmp) / f"chain{n}.xml"
             path.write_text(chain_mjcf(n))
-            robot = Robot.from_file(path, camera=None)
-            robot.update(robot.q_home, np.zeros(n))
-            x, y, z = robot.pos[robot.frame_index("tcp")]
-            prog = parse(f"reach [{x + 0.1:.3f}, {y + 0.1:.3f}, {z - 0.1:.3f}] wall z >= 0.05")
-            ctrl = Interpreter(prog, robot)
-            m = Measurements()
-            q, dq = robot.q_home.copy(), np.zeros(n)
-            times = np.zeros(cycles)
-            for k in range(cycles):
-                t0 = time.perf_counter_ns()
-                cmd = ctrl.step(q, dq, m, k * TS)
-                times[k] = time.perf_counter_ns() - t0
-                q[:], dq[:] = cmd.q_ref, cmd.dq_ref
-            out.append({"dof": n, "rows": ctrl.tc.qp.m, "p50": float(np.median(times[50:]) / 1000)})
-    return out
+            loops.append(_ChainLoop(path, cycles))
+        _interleave(loops, cycles)
+    return [
+        {
+            "dof": lp.n,
+            "rows": lp.ctrl.tc.qp.m,
+            "p50": float(np.median(lp.times[50 : lp.k]) / 1000),
+        }
+        for lp in loops
+    ]
 
 
 def realtime_factor(perception: str) -> float:
@@ -227,7 +298,16 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
 
     cycles = 300 if quick else 1500
     robot = Robot.bundled()
-    main = _step_loop(CASE_STUDY, robot, cycles)
+    # ours and mink alternate in blocks of 50 cycles, so both see the same machine (figures on
+    # a shared VM drift by up to 2x within a minute; the ratio is measured block against block)
+    ours = _StepLoop(CASE_STUDY, robot, cycles)
+    theirs = _MinkLoop(cycles) if _mink_available() else None
+    gc.collect()
+    for _ in range(0, cycles, 50):
+        ours.run(50)
+        if theirs is not None:
+            theirs.run(50)
+    main = ours.result()
     total, parts = main["total_us"], main["parts_us"]
     comp = {
         "kinematics": float(np.median(parts[:, 0])),
@@ -237,23 +317,34 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "stage2": float(np.median(parts[:, 4])),
     }
     comp["other"] = float(np.median(parts[:, 5] - parts[:, :5].sum(axis=1)))
-    mink_us = mink_cycle_us(300 if quick else 1500)
+    mink_us = theirs.result() if theirs is not None else None
     step = _stats(total)
-    scaling = []
     # each wall binds TCP and elbow (2 rows); 50 walls stay within the language's token cap
-    for walls in (1, 5, 10, 25, 50) if not quick else (1, 10):
-        prog = "reach [0.45, 0.3, 0.3] " + " ".join(
-            f"wall z >= {-0.01 * (i + 1):.2f}" for i in range(walls)
+    wall_counts = (1, 5, 10, 25, 50) if not quick else (1, 10)
+    loops = [
+        _StepLoop(
+            "reach [0.45, 0.3, 0.3] "
+            + " ".join(f"wall z >= {-0.01 * (i + 1):.2f}" for i in range(walls)),
+            robot,
+            cycles // 2,
         )
-        r = _step_loop(prog, robot, cycles // 2)
+        for walls in wall_counts
+    ]
+    _interleave(loops, cycles // 2)
+    scaling = []
+    for walls, loop in zip(wall_counts, loops, strict=True):
+        r = loop.result()
         scaling.append({"walls": walls, "rows": r["rows"], "p50": float(np.median(r["total_us"]))})
-    backends = {}
+    backends: dict[str, Any] = {}
+    bloops = {}
     for name in available_backends():
         try:
-            r = _step_loop(CASE_STUDY, robot, cycles // 2, backend=name)
+            bloops[name] = _StepLoop(CASE_STUDY, robot, cycles // 2, backend=name)
         except Exception as e:
             backends[name] = {"error": str(e)}
-            continue
+    _interleave(list(bloops.values()), cycles // 2)
+    for name, loop in bloops.items():
+        r = loop.result()
         backends[name] = {
             "p50": float(np.median(r["total_us"])),
             "not_optimal_cycles": r["not_optimal"],

@@ -12,6 +12,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 
@@ -180,8 +181,42 @@ class Interpreter:
         self.force_estimate: np.ndarray = self.observer.wrench[:3]
         if tc.compliance is not None:
             self._compliance = Compliance(tc.compliance, self.Ts)
+        self._build_output_stage()
 
     # ------------------------------------------------------------------ set-up
+    def _build_output_stage(self) -> None:
+        """Eq. (1), ``τ_ff`` and the commanded task acceleration as one CasADi Function.
+
+        Bound once to the arrays it reads and writes (zero-copy buffer, like the QP): the QP's
+        ``u``, the robot's ``M``, ``h``, TCP Jacobian and drift (row-major ``(6, n)`` reads as
+        ``Jᵀ``), the friction-and-push torque, and the command's arrays.
+        """
+        from reactive_dsl.control.qp import BoundFunction
+
+        n, Ts, r = self.n, self.Ts, self.robot
+        q, dq, u, h, tauf = (ca.SX.sym(nm, n) for nm in ("q", "dq", "u", "h", "tauf"))
+        M = ca.SX.sym("M", n, n)
+        JT = ca.SX.sym("JT", n, TASK_DIM)
+        drift, dx = ca.SX.sym("drift", TASK_DIM), ca.SX.sym("dx", TASK_DIM)
+        ddx = JT.T @ u + drift
+        fn = ca.Function(
+            "output_stage",
+            [q, dq, u, M, h, tauf, JT, drift, dx],
+            [q + Ts * dq + 0.5 * Ts * Ts * u, dq + Ts * u, M @ u + h + tauf, ddx, dx + Ts * ddx],
+        )
+        self._q_in = np.zeros(n)
+        self._dq_in = np.zeros(n)
+        b = self._out_stage = BoundFunction(fn)
+        i = self.i_tcp
+        res_u = self.tc.qp.result.u
+        args = [self._q_in, self._dq_in, res_u, r.M.reshape(-1), r.h, self._tau_comp,
+                r.jac[i].reshape(-1), r.dJdq[i], self.dx]  # fmt: skip
+        for k, arr in enumerate(args):
+            b.arg(k, arr)
+        cmd = self.command
+        for k, arr in enumerate([cmd.q_ref, cmd.dq_ref, cmd.tau_ff, self.ddx, self._dx_next]):
+            b.res(k, arr)
+
     def _write_constants(self) -> None:
         e = self.tc.errors
         s, p = self._s, self.p
@@ -473,25 +508,15 @@ class Interpreter:
             p[s["target_valid"]] = 1.0 if seen else 0.0
         res = self.tc.qp.solve()
         self.last_result = res
-        u = self.u
-        u[:] = res.u
-        Ts = self.Ts
-        # eq. (1): references one cycle ahead, and the feed-forward torque
-        np.multiply(dq, Ts, out=cmd.q_ref)
-        cmd.q_ref += q
-        cmd.q_ref += (0.5 * Ts * Ts) * u
-        np.multiply(u, Ts, out=cmd.dq_ref)
-        cmd.dq_ref += dq
-        np.matmul(r.M, u, out=cmd.tau_ff)
-        cmd.tau_ff += r.h
-        cmd.tau_ff += p[s["tau_f"]]
+        self.u[:] = res.u
+        # eq. (1): references one cycle ahead, the feed-forward torque, the task acceleration
+        # commanded (for the next re-plan) and the predicted task velocity (5): one compiled
+        # function over preallocated arrays (see _build_output_stage)
+        self._q_in[:] = q
+        self._dq_in[:] = dq
+        self._out_stage.trigger()
         cmd.gripper = self._gripper
-        # task acceleration actually commanded, for the next re-plan
-        np.matmul(J, u, out=self.ddx)
-        self.ddx += r.dJdq[i]
         if self._compliance is not None:
-            np.multiply(self.ddx, Ts, out=self._dx_next)
-            self._dx_next += self.dx
             self._compliance.anti_windup(self._dx_next)
         t_end = _perf()
         tm = self.timings
