@@ -182,6 +182,7 @@ class Interpreter:
         if tc.compliance is not None:
             self._compliance = Compliance(tc.compliance, self.Ts)
         self._build_output_stage()
+        self._bind_parameter_views()
 
     # ------------------------------------------------------------------ set-up
     def _build_output_stage(self) -> None:
@@ -216,6 +217,22 @@ class Interpreter:
         cmd = self.command
         for k, arr in enumerate([cmd.q_ref, cmd.dq_ref, cmd.tau_ff, self.ddx, self._dx_next]):
             b.res(k, arr)
+
+    def _bind_parameter_views(self) -> None:
+        """Views of the QP's parameter vector per name, and the fixed (view, source) pairs."""
+        r, p = self.robot, self.p
+        pv = self._pv = {name: p[sl] for name, sl in self._s.items()}
+        pairs = [
+            (pv["M"], r.M.reshape(-1)), (pv["h"], r.h), (pv["tau_f"], self._tau_comp),
+            (pv["frame_pos"], r.pos.reshape(-1)), (pv["frame_rot"], r.rot.reshape(-1)),
+            (pv["frame_jac"], r.jac.reshape(-1)), (pv["frame_dJdq"], r.dJdq.reshape(-1)),
+            (pv["task_x"], self.x), (pv["task_x_ref"], self.x_ref),
+            (pv["task_dx_ref"], self.dx_ref),
+        ]  # fmt: skip
+        self._has_target_rows = "target_pos" in pv
+        if self._has_target_rows:
+            pairs.append((pv["target_pos"], self._object_pos))
+        self._param_copies = pairs
 
     def _write_constants(self) -> None:
         e = self.tc.errors
@@ -467,10 +484,9 @@ class Interpreter:
         if self._compliance is not None:
             self._compliance.apply(self.push_force, self.x_ref, self.dx_ref)
         p, s = self.p, self._s
-        p[s["q"]] = q
-        p[s["dq"]] = dq
-        p[s["M"]] = r.M.ravel()
-        p[s["h"]] = r.h
+        pv = self._pv
+        pv["q"][:] = q
+        pv["dq"][:] = dq
         # Friction model minus the torque of the push at the TCP (Jᵀ [f; m], the observer's
         # wrench once its force is beyond the deadband): the feed-forward
         # compensates a push so the arm does what the QP commands and yields only through the
@@ -489,18 +505,12 @@ class Interpreter:
         np.multiply(self.observer.wrench, scale, out=w)
         np.matmul(J.T, w, out=tc_)
         np.subtract(fric, tc_, out=tc_)
-        p[s["tau_f"]] = tc_
-        p[s["frame_pos"]] = r.pos.ravel()
-        p[s["frame_rot"]] = r.rot.ravel()
-        p[s["frame_jac"]] = r.jac.ravel()
-        p[s["frame_dJdq"]] = r.dJdq.ravel()
-        p[s["task_x"]] = self.x
-        p[s["task_x_ref"]] = self.x_ref
-        p[s["task_dx_ref"]] = self.dx_ref
-        if "target_pos" in s:
-            p[s["target_pos"]] = self._object_pos
+        # the per-cycle arrays the QP reads, copied into its parameter vector (views made once)
+        for dst, src in self._param_copies:
+            dst[:] = src
+        if self._has_target_rows:
             vel = measurements.target_velocity if measurements is not None else None
-            p[s["target_vel"]] = vel if vel is not None and self._point_target is None else 0.0
+            pv["target_vel"][:] = vel if vel is not None and self._point_target is None else 0.0
             # keep_visible holds until the pre-grasp pose: from there the camera is too close
             # to the object to keep it inside the image, and the last approach is blind
             blind = self.status.phase in BLIND_PHASES or self._gripper > 0.0  # (held: done)
