@@ -23,7 +23,6 @@ from reactive_dsl.language import defaults
 
 ANGULAR_SPEED_RAD_S = 1.0
 ANGULAR_ACCEL_RAD_S2 = 3.0
-JERK_PER_ACCEL_1_S = 10.0  # Ruckig jerk bound = 10 * accel bound (full accel within 0.1 s)
 FEATURE_ACCEL_PX_S2 = 1500.0
 FRICTION_SPREAD = 0.3  # eq. (29): friction known to ±30 % under `robust`
 
@@ -76,10 +75,6 @@ class TaskController:
     compliance: tuple[float, float] | None
     keep_visible: KeepVisibleConstraint | None
     walls: list[WallConstraint] = field(default_factory=list)
-
-    @property
-    def row_count(self) -> int:
-        return sum(b.A.shape[0] for b in self.qp.spec.blocks)
 
 
 def _span_text(program: Any, span: Any) -> str:

@@ -463,6 +463,8 @@ class TwoStageQP:
         self._u = np.zeros(n)
         self._slack = np.zeros(m)
         self._ax = np.zeros(m)
+        self._act_tmp = np.zeros(m)
+        self._act_hit = np.zeros(m, dtype=bool)
         self.result = QPResult(u=self._u, slack=self._slack)
 
     # -- construction helpers --------------------------------------------------------------
@@ -652,6 +654,28 @@ class TwoStageQP:
         Use with :attr:`blocks` to tell which rows were active (``A u`` at a bound).
         """
         return self._activity(self._u).copy(), self._lb.copy(), self._ub.copy()
+
+    def active_rows(self, out: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+        """Which rows the last solve left at a bound, into ``out`` (bool, shape (m,)).
+
+        A row is active when ``A u`` is within ``tol`` (relative) of ``lb`` or ``ub``; infinite
+        bounds never are. Uses preallocated buffers (it runs every cycle of a recorded run).
+        """
+        ax = self._activity(self._u)
+        t, hit = self._act_tmp, self._act_hit
+        with np.errstate(invalid="ignore"):  # inf - inf in the tolerance of infinite bounds
+            np.abs(self._lb, out=t)
+            t += 1.0
+            t *= tol
+            t += self._lb
+            np.less_equal(ax, t, out=out)
+            np.abs(self._ub, out=t)
+            t += 1.0
+            t *= -tol
+            t += self._ub
+            np.greater_equal(ax, t, out=hit)
+        out |= hit
+        return out
 
     def data(self) -> dict[str, np.ndarray]:
         """Stage-1 data of the last solve as solved (copies; H and g scaled, H regularised)."""

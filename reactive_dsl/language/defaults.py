@@ -38,3 +38,7 @@ WALL_BODIES: tuple[str, ...] = ("tcp", "elbow")
 #: Unit of a bare number, by the dimension its parameter expects: always the SI (or pixel) unit
 #: the package computes in.
 BARE_UNIT: dict[Dimension, str] = dict(SI_SYMBOL)
+
+#: `reach`/`grasp` of a scene object first go this far above its centre (m): the pre-grasp
+#: pose, with the gripper pointing down and the eye-in-hand camera looking at the object.
+APPROACH_HEIGHT_M = 0.10

@@ -16,8 +16,6 @@ import numpy as np
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.model import Robot
 
-#: Approach height above an object's centre that `reach`/`grasp` goes to (runtime's value).
-APPROACH_HEIGHT_M = 0.10
 REACH_SAMPLES = 4000
 
 

@@ -21,9 +21,9 @@ from reactive_dsl.compile.compiler import ANGULAR_ACCEL_RAD_S2, ANGULAR_SPEED_RA
 from reactive_dsl.control.observer import MomentumObserver
 from reactive_dsl.control.otg import TaskOTG
 from reactive_dsl.errors import TaskRuntimeError
+from reactive_dsl.language.defaults import APPROACH_HEIGHT_M
 from reactive_dsl.runtime.compliance import FORCE_DEADBAND_N, Compliance, push_force
 
-APPROACH_HEIGHT_M = 0.10  # `reach <object>` and `grasp` go to this height above its centre
 LIFT_HEIGHT_M = 0.06  # `grasp` lifts the object by this much
 GRIPPER_CLOSE_S = 0.6  # time given to the gripper to close before lifting
 SETTLE_SPEED_M_S = 0.01  # the TCP counts as arrived below this speed (and within tolerance)

@@ -64,7 +64,3 @@ class PerceptionLoop:
         m.target_velocity = est.velocity
         m.target_valid = est.valid
         m.target_lost = est.lost
-
-
-def make_perception(mode: str, sim: Any, robot: Any, target: str, cfg: Any) -> PerceptionLoop:
-    return PerceptionLoop(mode, sim, robot, target, cfg)

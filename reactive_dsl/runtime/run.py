@@ -85,7 +85,7 @@ def run_program(
         progress: called with the simulated time and the run's length now and then.
     """
     from reactive_dsl.robot import Robot
-    from reactive_dsl.runtime.perception_loop import make_perception
+    from reactive_dsl.runtime.perception_loop import PerceptionLoop
     from reactive_dsl.sim import Sim, load_scenario
 
     cfg = config or RunConfig()
@@ -110,7 +110,7 @@ def run_program(
         target_name = sim.designated_object
     perception = None
     if target_name is not None:
-        perception = make_perception(cfg.perception, sim, robot, target_name, cfg)
+        perception = PerceptionLoop(cfg.perception, sim, robot, target_name, cfg)
     duration = cfg.duration if cfg.duration is not None else tc.timeout + 2.0
     capacity = int(np.ceil(duration / sim.dt)) + 2
     walls = [(w.body, "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
@@ -150,11 +150,7 @@ def run_program(
         cols["timings_ns"][k] = interp.timings
         cols["status"][k] = STATUS_CODE[res.status]
         cols["slack"][k] = res.slack
-        ax, lb, ub = tc.qp.row_activity()
-        with np.errstate(invalid="ignore"):  # infinite bounds are never active
-            cols["active"][k] = (ax <= lb + ACTIVE_TOL * (1 + np.abs(lb))) | (
-                ax >= ub - ACTIVE_TOL * (1 + np.abs(ub))
-            )
+        tc.qp.active_rows(cols["active"][k], ACTIVE_TOL)
         cols["phase"][k] = PHASES.index(cmd.status.phase)
         cols["gripper"][k] = cmd.gripper
         if interp.force_estimate is not None:

@@ -6,10 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from reactive_dsl.language.defaults import APPROACH_HEIGHT_M
 from reactive_dsl.language.model import Program
-
-#: `reach`/`grasp` of an object go this far above its centre first (the runtime's value).
-APPROACH_HEIGHT_M = 0.10
 
 
 def goal_point(program: Program, facts: Any) -> np.ndarray | None:
