@@ -36,12 +36,15 @@ class CompileOptions:
         backend: QP backend name (see ``control.qp.available_backends``).
         robust: force robust bounds on/off; None follows the program's ``robust`` modifier.
         second_stage: solve the redundancy stage (12).
+        jit: compile the controller's CasADi functions to machine code: ``"auto"``, ``"on"``
+            or ``"off"`` (:mod:`reactive_dsl.control.jit`); None reads ``RTASK_JIT``.
     """
 
     Ts: float = 0.004
     backend: str = "daqp"
     robust: bool | None = None
     second_stage: bool = True
+    jit: str | None = None
 
 
 @dataclass(frozen=True)
@@ -194,7 +197,7 @@ def compile_program(
         keep=keep,
         u_fallback=-ctx.dq / opts.Ts,
     )
-    qp = TwoStageQP(spec, backend=opts.backend, second_stage=opts.second_stage)
+    qp = TwoStageQP(spec, backend=opts.backend, second_stage=opts.second_stage, jit=opts.jit)
     compliance = None
     if ins.compliant is not None:
         compliance = (ins.compliant.mass_kg, ins.compliant.damping_Ns_per_m)

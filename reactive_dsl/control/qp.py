@@ -36,6 +36,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from reactive_dsl.control.jit import compile_functions
 from reactive_dsl.errors import SolverError
 
 __all__ = [
@@ -339,6 +340,8 @@ class TwoStageQP:
         relaxed_backend: Backend of the relaxed stage 1; default qpOASES, because DAQP (through
             CasADi) reported most relaxed QPs infeasible in our tests (n + 2·m_soft variables).
         solver_options: Extra options merged into the backend's options.
+        jit: Compile the QP's SX functions to machine code: ``"auto"``, ``"on"``, ``"off"``
+            (see :mod:`reactive_dsl.control.jit`); None reads ``RTASK_JIT``.
 
     Raises:
         SolverError: Unknown or unavailable backend, or an inconsistent spec.
@@ -357,6 +360,7 @@ class TwoStageQP:
         slack_weight: float = 1.0,
         relaxed_backend: str | None = None,
         solver_options: dict[str, Any] | None = None,
+        jit: str | None = None,
     ) -> None:
         avail = available_backends()
         for name in (backend, relaxed_backend):
@@ -414,35 +418,21 @@ class TwoStageQP:
         )
         self._sym = {"A": A, "lb": lb, "ub": ub, "H": H, "g": g, "lbu": lbu, "ubu": ubu}
 
-        # Parameters: the caller writes here; bound as input 0 of every data Function.
-        self.p = np.zeros(n_p)
-
-        # ---- stage-1 data and solver --------------------------------------------------
-        f1 = ca.Function(
-            "qp_data", [p], [H, g, A, lb, ub, lbu, ubu, _dense(spec.u_fallback, (n, 1), "u_fb")]
-        )
-        self._d1 = _Bound(f1)
-        self._d1.arg(0, self.p)
-        o = [self._d1.res(i) for i in range(8)]
-        self._H, self._g, self._A, self._lb, self._ub, self._lbu, self._ubu, self._ufb = o
-        self._S1, self._x1 = self._solver("qp_stage1", n, m, o[:7])
-        self._c1 = self._checker(
-            "qp_check1", m, n, [self._A, self._lb, self._ub, *o[5:7]], self._x1
-        )
-
-        # ---- relaxed stage 1 --------------------------------------------------------------
+        # ---- every SX Function of the QP, built here and compiled together (jit) -----------
+        fns = {
+            "qp_data": ca.Function(
+                "qp_data",
+                [p],
+                [H, g, A, lb, ub, lbu, ubu, _dense(spec.u_fallback, (n, 1), "u_fb")],
+            ),
+            "qp_check1": _check_fn("qp_check1", m, n),
+        }
         self._relax_ok = self._soft_rows.size > 0
+        nz = n + 2 * self._soft_rows.size
         if self._relax_ok:
             rdata = self._relaxed_data(H, g, A, lb, ub, lbu, ubu, penalty)
-            fr = ca.Function("qp_relaxed_data", [p], rdata)
-            self._dr = _Bound(fr)
-            self._dr.arg(0, self.p)
-            orr = [self._dr.res(i) for i in range(7)]
-            nz = n + 2 * self._soft_rows.size
-            self._Sr, self._xr = self._solver("qp_relaxed", nz, m, orr, relaxed_backend)
-            self._cr = self._checker("qp_check_relaxed", m, nz, [orr[2], *orr[3:7]], self._xr)
-
-        # ---- stage 2 ----------------------------------------------------------------------
+            fns["qp_relaxed_data"] = ca.Function("qp_relaxed_data", [p], rdata)
+            fns["qp_check_relaxed"] = _check_fn("qp_check_relaxed", m, nz)
         if second_stage:
             u0 = ca.SX.sym("u0", n)
             As, lbs, ubs = ca.SX.sym("A", m, n), ca.SX.sym("lb", m), ca.SX.sym("ub", m)
@@ -452,13 +442,44 @@ class TwoStageQP:
             A2 = ca.densify(ca.vertcat(keep, As))
             lb2 = ca.densify(ca.vertcat(ku0 - eps, ca.fmin(lbs, au0)))
             ub2 = ca.densify(ca.vertcat(ku0 + eps, ca.fmax(ubs, au0)))
-            f2 = ca.Function("qp_stage2_data", [p, u0, As, lbs, ubs], [H2, g2, A2, lb2, ub2])
-            self._d2 = _Bound(f2)
+            fns["qp_stage2_data"] = ca.Function(
+                "qp_stage2_data", [p, u0, As, lbs, ubs], [H2, g2, A2, lb2, ub2]
+            )
+            fns["qp_check2"] = _check_fn("qp_check2", k + m, n)
+        # the relaxed stage 1 runs only on infeasible cycles and its data grows with the square
+        # of the rows (92k instructions at 119 rows): it stays in CasADi's virtual machine
+        hot = [f for name, f in fns.items() if "relaxed" not in name]
+        fns.update((f.name(), f) for f in compile_functions(hot, jit))
+        #: True when the QP's functions run as compiled code (see :mod:`~.jit`).
+        self.compiled = not fns["qp_data"].is_a("SXFunction")
+
+        # Parameters: the caller writes here; bound as input 0 of every data Function.
+        self.p = np.zeros(n_p)
+
+        # ---- stage-1 data and solver --------------------------------------------------
+        self._d1 = _Bound(fns["qp_data"])
+        self._d1.arg(0, self.p)
+        o = [self._d1.res(i) for i in range(8)]
+        self._H, self._g, self._A, self._lb, self._ub, self._lbu, self._ubu, self._ufb = o
+        self._S1, self._x1 = self._solver("qp_stage1", n, m, o[:7])
+        self._c1 = self._checker(fns["qp_check1"], [self._A, self._lb, self._ub, *o[5:7]], self._x1)
+
+        # ---- relaxed stage 1 --------------------------------------------------------------
+        if self._relax_ok:
+            self._dr = _Bound(fns["qp_relaxed_data"])
+            self._dr.arg(0, self.p)
+            orr = [self._dr.res(i) for i in range(7)]
+            self._Sr, self._xr = self._solver("qp_relaxed", nz, m, orr, relaxed_backend)
+            self._cr = self._checker(fns["qp_check_relaxed"], [orr[2], *orr[3:7]], self._xr)
+
+        # ---- stage 2 ----------------------------------------------------------------------
+        if second_stage:
+            self._d2 = _Bound(fns["qp_stage2_data"])
             for i, arr in enumerate([self.p, self._x1, self._A, self._lb, self._ub]):
                 self._d2.arg(i, arr)
             o2 = [self._d2.res(i) for i in range(5)] + [self._lbu, self._ubu]
             self._S2, self._x2 = self._solver("qp_stage2", n, k + m, o2)
-            self._c2 = self._checker("qp_check2", k + m, n, [o2[2], *o2[3:7]], self._x2)
+            self._c2 = self._checker(fns["qp_check2"], [o2[2], *o2[3:7]], self._x2)
 
         self._u = np.zeros(n)
         self._slack = np.zeros(m)
@@ -491,9 +512,9 @@ class TwoStageQP:
         return bound, x
 
     def _checker(
-        self, name: str, m: int, nz: int, rows: list[np.ndarray], x: np.ndarray
+        self, fn: ca.Function, rows: list[np.ndarray], x: np.ndarray
     ) -> tuple[_Bound, np.ndarray]:
-        c = _Bound(_check_fn(name, m, nz))
+        c = _Bound(fn)
         for i, arr in enumerate([*rows, x]):
             c.arg(i, arr)
         out = np.zeros(2)
