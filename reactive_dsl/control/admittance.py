@@ -14,11 +14,34 @@ so the filter never accumulates a velocity the robot cannot have.
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
+
+
+def admittance_step(
+    force: ca.SX, dx: ca.SX, inv_mass: np.ndarray, damping: np.ndarray, Ts: float
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Eq. (13) for one cycle: ``(Ts Δẋ_k + ½ Ts² Δẍ_k, Δẋ_{k+1}, Δẍ_k)`` as SX.
+
+    ``Δẍ_k = M⁻¹ (μ_k − D Δẋ_k)``; eq. (14) adds the first to ``x^ref_{k+1}`` and the second
+    to ``ẋ^ref_{k+1}``.
+    """
+    ddx = ca.DM(inv_mass) * (force - ca.DM(damping) * dx)
+    return Ts * dx + (0.5 * Ts * Ts) * ddx, dx + Ts * ddx, ddx
+
+
+def admittance_limit(dx: ca.SX, dx_next: ca.SX, dx_ref_plan: ca.SX) -> ca.SX:
+    """The anti-windup: ``Δẋ`` moved towards ``ẋ_{k+1} − ẋ^ref_{k+1}`` within ``[min(Δẋ, 0),
+    max(Δẋ, 0)]`` per axis (see :meth:`Admittance.anti_windup`), as SX."""
+    achieved = dx_next - dx_ref_plan
+    return ca.fmin(ca.fmax(achieved, ca.fmin(dx, 0)), ca.fmax(dx, 0))
 
 
 class Admittance:
     """Discrete mass-damper filter of eq. (13) over ``dim`` task axes (diagonal M and D).
+
+    Evaluates :func:`admittance_step` and :func:`admittance_limit` (the interpreter compiles
+    the same two formulas into its cycle functions).
 
     Args:
         mass: ``M`` per axis (kg for forces), scalar or ``(dim,)``, > 0.
@@ -42,7 +65,11 @@ class Admittance:
         self.dim = dim
         self.dx = np.zeros(dim)
         self.ddx = np.zeros(dim)
-        self._step = np.zeros(dim)
+        f, v, vn, vp = (ca.SX.sym(nm, dim) for nm in ("force", "dx", "dx_next", "dx_plan"))
+        self._step = ca.Function(
+            "admittance_step", [f, v], list(admittance_step(f, v, self.inv_mass, d, self.Ts))
+        )
+        self._limit = ca.Function("admittance_limit", [v, vn, vp], [admittance_limit(v, vn, vp)])
 
     def reset(self) -> None:
         """Back to rest (no deviation)."""
@@ -57,16 +84,10 @@ class Admittance:
             x_ref: Planned position one cycle ahead, modified in place, ``(dim,)``.
             dx_ref: Planned velocity one cycle ahead, modified in place, ``(dim,)``.
         """
-        Ts = self.Ts
-        dd = self.ddx
-        np.multiply(self.damping, self.dx, out=dd)
-        np.subtract(force, dd, out=dd)
-        dd *= self.inv_mass
-        st = self._step
-        np.multiply(self.dx, Ts, out=st)
-        st += (0.5 * Ts * Ts) * dd
-        x_ref += st
-        self.dx += Ts * dd
+        shift, dx_new, ddx = self._step(np.asarray(force, dtype=float), self.dx)
+        self.ddx[:] = np.asarray(ddx).ravel()
+        self.dx[:] = np.asarray(dx_new).ravel()
+        x_ref += np.asarray(shift).ravel()
         dx_ref += self.dx
 
     def anti_windup(self, dx_next: np.ndarray, dx_ref_plan: np.ndarray) -> None:
@@ -82,9 +103,5 @@ class Admittance:
             dx_next: Task velocity the QP's solution gives at ``k+1`` (eq. (5)), ``(dim,)``.
             dx_ref_plan: The planner's ``ẋ^ref_{k+1}`` *before* the filter shifted it.
         """
-        achieved = self._step
-        np.subtract(dx_next, dx_ref_plan, out=achieved)
-        d = self.dx
-        lo = np.minimum(d, 0.0)
-        hi = np.maximum(d, 0.0)
-        np.clip(achieved, lo, hi, out=d)
+        out = self._limit(self.dx, np.asarray(dx_next, dtype=float), np.asarray(dx_ref_plan))
+        self.dx[:] = np.asarray(out).ravel()

@@ -23,6 +23,40 @@ import numpy as np
 
 from reactive_dsl.control.qp import BoundFunction
 
+#: Observer bandwidth ``K``, 1/s, and damping of the wrench's least-squares solve (defaults).
+OBSERVER_GAIN = 80.0
+OBSERVER_DAMPING = 1e-3
+
+
+def observer_step(
+    M: ca.SX,
+    CTdq: ca.SX,
+    g: ca.SX,
+    dq: ca.SX,
+    tau: ca.SX,
+    fric: ca.SX,
+    J: ca.SX,
+    p0: ca.SX,
+    integral: ca.SX,
+    residual: ca.SX,
+    Ts: float,
+    gain: float,
+    damping: float,
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """One observer step as SX: ``(r_k, Σ_k, [f; m])`` from the module docstring's formulas.
+
+    Args:
+        M: ``B(q)`` (n, n). CTdq: ``C(q, q̇)ᵀ q̇`` (n, 1). g: ``g(q)``. dq: ``q̇``.
+        tau: Motor torques. fric: Friction model ``τ_f(q̇)``. J: TCP Jacobian (6, n).
+        p0: Momentum at the start. integral: ``Σ`` so far. residual: ``r_{k−1}``.
+        Ts, gain, damping: Period, bandwidth ``K`` and least-squares damping.
+    """
+    known = CTdq + tau - g - fric + residual
+    integ_new = integral + Ts * known
+    resid_new = gain * (M @ dq - p0 - integ_new)
+    A = J @ J.T + damping * ca.SX.eye(6)
+    return resid_new, integ_new, ca.solve(A, J @ resid_new)
+
 
 class MomentumObserver:
     """Estimates ``τ_ext`` and the TCP wrench from motor torques and joint measurements.
@@ -38,7 +72,9 @@ class MomentumObserver:
         wrench: Estimated TCP wrench ``[f; m]`` in world axes, ``(6,)`` N and N m.
     """
 
-    def __init__(self, robot, Ts: float, gain: float = 80.0, damping: float = 1e-3) -> None:
+    def __init__(
+        self, robot, Ts: float, gain: float = OBSERVER_GAIN, damping: float = OBSERVER_DAMPING
+    ) -> None:
         n = robot.n
         self.robot = robot
         self.Ts = float(Ts)
@@ -66,11 +102,9 @@ class MomentumObserver:
         g, dq, tau, fric = (ca.SX.sym(nm, n) for nm in ("g", "dq", "tau", "fric"))
         JT = ca.SX.sym("JT", n, 6)
         p0, integ, resid = (ca.SX.sym(nm, n) for nm in ("p0", "integral", "residual"))
-        known = CT @ dq + tau - g - fric + resid
-        integ_new = integ + self.Ts * known
-        resid_new = self.gain * (M @ dq - p0 - integ_new)
-        A = JT.T @ JT + self.damping * ca.SX.eye(6)
-        w = ca.solve(A, JT.T @ resid_new)
+        resid_new, integ_new, w = observer_step(
+            M, CT @ dq, g, dq, tau, fric, JT.T, p0, integ, resid, self.Ts, self.gain, self.damping
+        )
         fn = ca.Function(
             "momentum_observer",
             [M, CT, g, dq, tau, fric, JT, p0, integ, resid],

@@ -185,6 +185,14 @@ class Robot:
             dq / self.friction_velocity_scale
         )
 
+    def friction_expr(self, dq):
+        """:meth:`friction_torque` of a CasADi SX ``dq`` (n, 1), for compiled cycle functions."""
+        import casadi as ca
+
+        return ca.DM(self.friction_viscous) * dq + ca.DM(self.friction_coulomb) * ca.tanh(
+            dq / self.friction_velocity_scale
+        )
+
     def friction_torque_into(self, dq: np.ndarray, out: np.ndarray) -> np.ndarray:
         """:meth:`friction_torque` written into ``out`` (no allocation; for the hot loop)."""
         t = self._fric_tmp

@@ -2,15 +2,13 @@
 
 The force comes from the interpreter's momentum observer (it runs for every program, because
 its joint-torque estimate is also fed forward, see :mod:`reactive_dsl.runtime.interpreter`).
+Both formulas here are SX: the interpreter compiles them into its per-cycle functions
+(:mod:`reactive_dsl.runtime.cycle`).
 """
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
-from reactive_dsl.control.admittance import Admittance
+import casadi as ca
 
 #: Forces below this (N) are treated as estimation error. On the bundled arm the observer (at
 #: 80 1/s) reads up to ~4 N at the TCP during free motion (friction and discretisation
@@ -19,45 +17,25 @@ from reactive_dsl.control.admittance import Admittance
 FORCE_DEADBAND_N = 6.0
 
 
-def push_force(estimate: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """The part of an estimated TCP force beyond :data:`FORCE_DEADBAND_N` (a push), in ``out``.
+def push_force(estimate: ca.SX) -> ca.SX:
+    """The part of an estimated TCP force beyond :data:`FORCE_DEADBAND_N` (a push), as SX.
 
     The magnitude is reduced by the deadband, the direction kept, so the result is continuous.
     """
-    norm = math.sqrt(estimate @ estimate)
-    if norm <= FORCE_DEADBAND_N:
-        out[:] = 0.0
-    else:
-        np.multiply(estimate, (norm - FORCE_DEADBAND_N) / norm, out=out)
-    return out
+    norm = ca.norm_2(estimate)
+    return ca.if_else(
+        norm > FORCE_DEADBAND_N,
+        estimate * ((norm - FORCE_DEADBAND_N) / ca.fmax(norm, FORCE_DEADBAND_N)),
+        ca.SX.zeros(3, 1),
+    )
 
 
-class Compliance:
-    """Per cycle: estimate the push, shift the reference, and reset the filter after the QP."""
+def compensated_share(estimate: ca.SX) -> ca.SX:
+    """How much of the observer's wrench is fed forward, from its force ``estimate`` (SX).
 
-    def __init__(self, mass_damping: tuple[float, float], Ts: float) -> None:
-        mass, damping = mass_damping
-        self.admittance = Admittance(mass, damping, Ts, dim=3)
-        self.force = np.zeros(3)
-        self._dx_ref_plan = np.zeros(3)
-        self._dx_next = np.zeros(3)
-
-    def reset(self) -> None:
-        self.admittance.reset()
-        self.force[:] = 0.0
-
-    def apply(self, force: np.ndarray, x_ref: np.ndarray, dx_ref: np.ndarray) -> None:
-        """Shift ``x_ref[:3]``, ``dx_ref[:3]`` by the admittance's response to ``force`` (13)–(14).
-
-        Args:
-            force: External force at the TCP beyond the deadband (:func:`push_force`), N.
-            x_ref: Planned task position one cycle ahead, modified in place.
-            dx_ref: Planned task velocity one cycle ahead, modified in place.
-        """
-        self.force[:] = force
-        self._dx_ref_plan[:] = dx_ref[:3]
-        self.admittance.update(self.force, x_ref[:3], dx_ref[:3])
-
-    def anti_windup(self, dx_next: np.ndarray) -> None:
-        """``Δẋ_{k+1} = ẋ_{k+1} − ẋ^ref_{k+1}`` from the QP's predicted next task velocity."""
-        self.admittance.anti_windup(dx_next[:3], self._dx_ref_plan)
+    All of it once the force is a push, ramped in over the last 20 % below the deadband (a
+    ramp above it left part of a push uncompensated: a 10 N push then pushed the arm 20 mm
+    through a wall the QP believed it was braking for).
+    """
+    norm = ca.norm_2(estimate)
+    return ca.fmin(ca.fmax((norm / FORCE_DEADBAND_N - 0.8) / 0.2, 0.0), 1.0)

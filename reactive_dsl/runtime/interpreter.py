@@ -12,23 +12,19 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from reactive_dsl.compile import CompileOptions, TaskController, compile_program
 from reactive_dsl.compile.compiler import ANGULAR_ACCEL_RAD_S2, ANGULAR_SPEED_RAD_S
-from reactive_dsl.control.observer import MomentumObserver
 from reactive_dsl.control.otg import TaskOTG
 from reactive_dsl.errors import TaskRuntimeError
 from reactive_dsl.language.defaults import APPROACH_HEIGHT_M
-from reactive_dsl.runtime.compliance import FORCE_DEADBAND_N, Compliance, push_force
+from reactive_dsl.runtime.cycle import TASK_DIM, CycleFunctions
 
 LIFT_HEIGHT_M = 0.06  # `grasp` lifts the object by this much
 GRIPPER_CLOSE_S = 0.6  # time given to the gripper to close before lifting
 SETTLE_SPEED_M_S = 0.01  # the TCP counts as arrived below this speed (and within tolerance)
 STALL_S = 1.5  # no progress for this long, away from the goal: the task is infeasible
-TASK_DIM = 6
 #: `grasp` phases after the pre-grasp pose: the object is too close to the camera to be kept in
 #: view or re-measured; the last estimate is used and `keep_visible` rows are off.
 BLIND_PHASES = ("approach", "close", "lift")
@@ -137,23 +133,38 @@ class Interpreter:
         self._v_lin = tc.speed
         self._v_max = np.r_[np.full(3, tc.speed), np.full(3, ANGULAR_SPEED_RAD_S)]
         self.p = tc.qp.p
-        s = tc.slices
-        self._s = s
+        self._s = tc.slices
         self._write_constants()
-        # preallocated per-cycle state
-        self.x = np.zeros(TASK_DIM)
-        self.dx = np.zeros(TASK_DIM)
-        self.ddx = np.zeros(TASK_DIM)
-        self.goal = np.zeros(TASK_DIM)
-        self.x_ref = np.zeros(TASK_DIM)
-        self.dx_ref = np.zeros(TASK_DIM)
-        self.u = np.zeros(n)
-        self.R_goal = np.eye(3)
-        self._Rtmp = np.eye(3)
         self.command = Command(np.zeros(n), np.zeros(n), np.zeros(n))
         self.status = self.command.status
-        #: Last step's wall times (ns): kinematics (Pinocchio), otg (Ruckig), qp_data, stage1,
-        #: stage2, total; total minus the others is the rest (observer, admittance, glue).
+        #: Kinematics, dynamics, observer, admittance and eq. (1) as compiled functions.
+        self.cycle = cy = CycleFunctions(
+            robot,
+            self._frames,
+            self.i_tcp,
+            self.Ts,
+            self.p,
+            tc.slices,
+            (self.otg.x_next, self.otg.dx_next),
+            tc.qp.result.u,
+            (self.command.q_ref, self.command.dq_ref, self.command.tau_ff),
+            tc.compliance,
+            tc.options.jit,
+        )
+        # the cycle's arrays under their names in the paper (views, updated in place)
+        self.x, self.dx, self.ddx = cy.x, cy.dx, cy.ddx
+        self.x_ref, self.dx_ref = cy.x_ref, cy.dx_ref
+        self.R_goal = cy.R_goal
+        #: The QP's joint accelerations of the last step (n,), rad/s².
+        self.u = tc.qp.result.u
+        #: Estimated external force at the TCP (3,), N (the momentum observer, no sensor).
+        self.force_estimate: np.ndarray = cy.wrench[:3]
+        #: The estimated TCP force beyond the deadband (3,), N: what the arm treats as a push.
+        self.push_force = cy.push
+        self.goal = np.zeros(TASK_DIM)
+        #: Last step's wall times (ns): kinematics (the sense function), otg (Ruckig),
+        #: qp_data, stage1, stage2, total; total minus the others is the rest (goal logic,
+        #: admittance, output stage, glue).
         self.timings = np.zeros(6)
         self.last_result = None
         self.goal_position = np.zeros(3)
@@ -164,76 +175,17 @@ class Interpreter:
         self._phase_t = 0.0
         self._best_err = np.inf
         self._best_t = 0.0
+        # the target's world position; the QP's own parameter when rows read it
+        self._has_target_rows = "target_pos" in tc.slices
         self._object_pos = np.zeros(3)
+        if self._has_target_rows:
+            self._object_pos = self.p[tc.slices["target_pos"]]
+            self._target_vel = self.p[tc.slices["target_vel"]]
+            self._target_valid = self.p[tc.slices["target_valid"]]
         self._have_object = False
         self._gripper = 0.0
-        self._compliance = None
-        self._dx_next = np.zeros(TASK_DIM)
-        self._e3 = np.zeros(3)
-        self._fric = np.zeros(n)
-        self._tau_comp = np.zeros(n)
-        #: The estimated TCP force beyond the deadband (3,), N: what the arm treats as a push.
-        self.push_force = np.zeros(3)
-        self._push_wrench = np.zeros(6)
-        #: Sensorless estimate of the external joint torques and TCP wrench (De Luca & Mattone).
-        self.observer = MomentumObserver(robot, self.Ts)
-        #: Estimated external force at the TCP (3,), N (zeros until motor torques arrive).
-        self.force_estimate: np.ndarray = self.observer.wrench[:3]
-        if tc.compliance is not None:
-            self._compliance = Compliance(tc.compliance, self.Ts)
-        self._build_output_stage()
-        self._bind_parameter_views()
 
     # ------------------------------------------------------------------ set-up
-    def _build_output_stage(self) -> None:
-        """Eq. (1), ``τ_ff`` and the commanded task acceleration as one CasADi Function.
-
-        Bound once to the arrays it reads and writes (zero-copy buffer, like the QP): the QP's
-        ``u``, the robot's ``M``, ``h``, TCP Jacobian and drift (row-major ``(6, n)`` reads as
-        ``Jᵀ``), the friction-and-push torque, and the command's arrays.
-        """
-        from reactive_dsl.control.qp import BoundFunction
-
-        n, Ts, r = self.n, self.Ts, self.robot
-        q, dq, u, h, tauf = (ca.SX.sym(nm, n) for nm in ("q", "dq", "u", "h", "tauf"))
-        M = ca.SX.sym("M", n, n)
-        JT = ca.SX.sym("JT", n, TASK_DIM)
-        drift, dx = ca.SX.sym("drift", TASK_DIM), ca.SX.sym("dx", TASK_DIM)
-        ddx = JT.T @ u + drift
-        fn = ca.Function(
-            "output_stage",
-            [q, dq, u, M, h, tauf, JT, drift, dx],
-            [q + Ts * dq + 0.5 * Ts * Ts * u, dq + Ts * u, M @ u + h + tauf, ddx, dx + Ts * ddx],
-        )
-        self._q_in = np.zeros(n)
-        self._dq_in = np.zeros(n)
-        b = self._out_stage = BoundFunction(fn)
-        i = self.i_tcp
-        res_u = self.tc.qp.result.u
-        args = [self._q_in, self._dq_in, res_u, r.M.reshape(-1), r.h, self._tau_comp,
-                r.jac[i].reshape(-1), r.dJdq[i], self.dx]  # fmt: skip
-        for k, arr in enumerate(args):
-            b.arg(k, arr)
-        cmd = self.command
-        for k, arr in enumerate([cmd.q_ref, cmd.dq_ref, cmd.tau_ff, self.ddx, self._dx_next]):
-            b.res(k, arr)
-
-    def _bind_parameter_views(self) -> None:
-        """Views of the QP's parameter vector per name, and the fixed (view, source) pairs."""
-        r, p = self.robot, self.p
-        pv = self._pv = {name: p[sl] for name, sl in self._s.items()}
-        pairs = [
-            (pv["M"], r.M.reshape(-1)), (pv["h"], r.h), (pv["tau_f"], self._tau_comp),
-            (pv["frame_pos"], r.pos.reshape(-1)), (pv["frame_rot"], r.rot.reshape(-1)),
-            (pv["frame_jac"], r.jac.reshape(-1)), (pv["frame_dJdq"], r.dJdq.reshape(-1)),
-            (pv["task_x"], self.x), (pv["task_x_ref"], self.x_ref),
-            (pv["task_dx_ref"], self.dx_ref),
-        ]  # fmt: skip
-        self._has_target_rows = "target_pos" in pv
-        if self._has_target_rows:
-            pairs.append((pv["target_pos"], self._object_pos))
-        self._param_copies = pairs
-
     def _write_constants(self) -> None:
         e = self.tc.errors
         s, p = self._s, self.p
@@ -253,9 +205,7 @@ class Interpreter:
         self.ddx[:] = 0.0
         self._have_object = False
         self._gripper = 0.0
-        self.observer.reset()
-        if self._compliance is not None:
-            self._compliance.reset()
+        self.cycle.reset()
 
     def _set_goal_orientation(self, R: np.ndarray) -> None:
         """Orientation the task converges to, from the TCP's start orientation ``R``.
@@ -375,7 +325,7 @@ class Interpreter:
     def _limiting(self) -> str:
         """Which limit holds the arm back, in the user's words."""
         r = self.robot
-        q = self._q_last
+        q = self.cycle.q
         names = []
         tol = 0.02
         for i in range(self.n):
@@ -411,50 +361,44 @@ class Interpreter:
             t: time of the measurement, s.
         """
         t_start = _perf()
-        if not math.isfinite(q.sum() + dq.sum()):  # NaN or inf anywhere
-            raise TaskRuntimeError("non-finite joint measurement")
+        cy = self.cycle
+        cy.q[:] = q
+        cy.dq[:] = dq
+        tau = measurements.tau if measurements is not None else None
+        if tau is not None:
+            cy.tau[:] = tau
+        if not cy.sense(tau is not None):
+            raise TaskRuntimeError("non-finite measurement (joint positions, velocities, torques)")
         r = self.robot
-        self._q_last = q
-        r.update(q, dq, self._frames)
-        t_kin = _perf()
         i = self.i_tcp
         pos = r.pos[i]
-        R = r.rot[i]
+        st = self.status
         if not self._started:
             self._started = True
             self._t0 = self._best_t = self._phase_t = t
             self._best_err = np.inf
-            self._set_goal_orientation(R)
-            self.status.phase = {"reach": "reach", "grasp": "pregrasp", "track": "track"}[
-                self.action
-            ]
+            self._set_goal_orientation(r.rot[i])
+            cy.sense(tau is not None)  # the task's rotation is relative to the goal orientation
+            st.phase = {"reach": "reach", "grasp": "pregrasp", "track": "track"}[self.action]
+        cy.commit()
+        t_kin = _perf()
         have_target = self._update_target(measurements)
-        st = self.status
-        cmd = self.command
+        goal = self.goal
         if st.done:
             pass  # goal_position keeps the last phase's goal (for the final error)
         elif not have_target:
             # nothing to go to yet: hold still inside the invariant set
-            self.goal[:3] = pos
+            goal[:3] = pos
         else:
             self._goal_for_phase()
-            self.goal[:3] = self.goal_position
-        self.goal[3:] = 0.0
-        # task state x = [p; r], R = exp(r) R_goal (see compile.families.task)
-        np.matmul(R, self.R_goal.T, out=self._Rtmp)
-        self.x[:3] = pos
-        self.x[3:] = pin.log3(self._Rtmp)
-        J = r.jac[i]
-        np.matmul(J, dq, out=self.dx)
-        e = self._e3
-        np.subtract(pos, self.goal[:3], out=e)
-        err = math.sqrt(e @ e)
+            goal[:3] = self.goal_position
         if not st.done and have_target:
-            v = self.dx[:3]
-            self._advance(t, err, math.sqrt(v @ v), measurements)
+            err = math.dist(pos, self.goal_position)
+            v = self.dx
+            self._advance(t, err, math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), measurements)
             if not st.done:
                 self._goal_for_phase()
-                self.goal[:3] = self.goal_position
+                goal[:3] = self.goal_position
         elif not st.done and measurements is not None and measurements.target_lost:
             # never seen within the grace period: say so rather than invent a position
             self._finish("lost_target", f"`{self.target_name}` was never seen by the camera")
@@ -465,69 +409,33 @@ class Interpreter:
                 # goal the arm could not reach kept the QP pushing into the null space
                 self._stop_set = True
                 self._stop_at[:] = pos
-                self.R_goal[:] = R
-                np.matmul(R, self.R_goal.T, out=self._Rtmp)
-                self.x[3:] = pin.log3(self._Rtmp)
-            self.goal[:3] = self._stop_at
+                self.R_goal[:] = r.rot[i]
+                self.x[3:] = 0.0  # the rotation relative to the new goal orientation
+            goal[:3] = self._stop_at
         # Ruckig from the measured state and the acceleration last commanded
         self._scale_speed()
         t_plan = _perf()
-        self.otg.update(self.x, self.dx, self.ddx, self.goal)
+        self.otg.update(self.x, self.dx, self.ddx, goal)
         t_otg = _perf()
-        self.x_ref[:] = self.otg.x_next
-        self.dx_ref[:] = self.otg.dx_next
-        tau_meas = measurements.tau if measurements is not None else None
-        fric = r.friction_torque_into(dq, self._fric)
-        if tau_meas is not None:
-            self.observer.update(dq, tau_meas, J, fric)
-            push_force(self.force_estimate, self.push_force)
-        if self._compliance is not None:
-            self._compliance.apply(self.push_force, self.x_ref, self.dx_ref)
-        p, s = self.p, self._s
-        pv = self._pv
-        pv["q"][:] = q
-        pv["dq"][:] = dq
-        # Friction model minus the torque of the push at the TCP (Jᵀ [f; m], the observer's
-        # wrench once its force is beyond the deadband): the feed-forward
-        # compensates a push so the arm does what the QP commands and yields only through the
-        # admittance filter (``compliant``); the torque rows (8f) see the torque the motors
-        # really need. Only a TCP force beyond the deadband is compensated, never the whole
-        # observer residual: that also holds joint-limit and contact reactions, and cancelling
-        # those drives the arm into them.
-        tc_ = self._tau_comp
-        w = self._push_wrench
-        f_est = self.force_estimate
-        norm = float(np.sqrt(f_est @ f_est))
-        # all of the wrench once the force is a push, ramped in over the last 20 % below the
-        # deadband (a ramp above it left part of a push uncompensated: a 10 N push then
-        # pushed the arm 20 mm through a wall the QP believed it was braking for)
-        scale = min(max((norm / FORCE_DEADBAND_N - 0.8) / 0.2, 0.0), 1.0)
-        np.multiply(self.observer.wrench, scale, out=w)
-        np.matmul(J.T, w, out=tc_)
-        np.subtract(fric, tc_, out=tc_)
-        # the per-cycle arrays the QP reads, copied into its parameter vector (views made once)
-        for dst, src in self._param_copies:
-            dst[:] = src
+        cy.reference()  # x_ref, dx_ref (with the admittance's shift when compliant)
         if self._has_target_rows:
             vel = measurements.target_velocity if measurements is not None else None
-            pv["target_vel"][:] = vel if vel is not None and self._point_target is None else 0.0
+            tv = self._target_vel
+            if vel is not None and self._point_target is None:
+                tv[:] = vel
+            else:
+                tv[:] = 0.0
             # keep_visible holds until the pre-grasp pose: from there the camera is too close
             # to the object to keep it inside the image, and the last approach is blind
-            blind = self.status.phase in BLIND_PHASES or self._gripper > 0.0  # (held: done)
-            seen = have_target and not blind
-            p[s["target_valid"]] = 1.0 if seen else 0.0
+            blind = st.phase in BLIND_PHASES or self._gripper > 0.0  # (held: done)
+            self._target_valid[0] = 1.0 if have_target and not blind else 0.0
         res = self.tc.qp.solve()
         self.last_result = res
-        self.u[:] = res.u
         # eq. (1): references one cycle ahead, the feed-forward torque, the task acceleration
-        # commanded (for the next re-plan) and the predicted task velocity (5): one compiled
-        # function over preallocated arrays (see _build_output_stage)
-        self._q_in[:] = q
-        self._dq_in[:] = dq
-        self._out_stage.trigger()
+        # commanded (for the next re-plan), the predicted task velocity (5), the anti-windup
+        cy.output()
+        cmd = self.command
         cmd.gripper = self._gripper
-        if self._compliance is not None:
-            self._compliance.anti_windup(self._dx_next)
         t_end = _perf()
         tm = self.timings
         tm[0] = t_kin - t_start

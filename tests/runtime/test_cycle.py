@@ -1,0 +1,90 @@
+"""The compiled cycle functions against their independent references.
+
+Kinematics and dynamics against Pinocchio are in ``tests/robot/test_symbolic.py``; here the
+whole cycle is checked in closed loop: compiled against CasADi's virtual machine, and the
+fused momentum observer against :class:`MomentumObserver` fed through Pinocchio.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from reactive_dsl.compile import CompileOptions
+from reactive_dsl.control import jit
+from reactive_dsl.control.observer import MomentumObserver
+from reactive_dsl.errors import TaskRuntimeError
+from reactive_dsl.language import parse
+from reactive_dsl.robot import Robot
+from reactive_dsl.runtime import Interpreter, Measurements
+from reactive_dsl.sim import Push, Scenario, Sim
+
+PROGRAM = "reach [0.4, 0.35, 0.3] compliant wall y >= 0.25 for tcp, elbow"
+CYCLES = 500
+
+
+@pytest.fixture(scope="module")
+def robot() -> Robot:
+    return Robot.bundled()
+
+
+def _run(robot: Robot, jit_mode: str, observe: bool = False):
+    push = Push(start_s=0.4, duration_s=0.8, body="hand", force_N=(0.0, -30.0, 10.0))
+    sim = Sim(scenario=Scenario(name="t", push=[push]))
+    ctrl = Interpreter(parse(PROGRAM), robot, CompileOptions(jit=jit_mode))
+    obs = MomentumObserver(robot, sim.dt) if observe else None
+    meas = sim.reset()
+    m = Measurements()
+    rows, est, ref = [], [], []
+    tau = np.zeros(robot.n)
+    for _ in range(CYCLES):
+        m.tau = meas.tau
+        if obs is not None:  # the reference observer on Pinocchio, fed the same data
+            robot.update(meas.q, meas.dq)
+            obs.update(meas.dq, tau if meas.tau is None else meas.tau, robot.jac[ctrl.i_tcp])
+            ref.append(obs.wrench.copy())
+        cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
+        rows.append(np.r_[cmd.q_ref, cmd.dq_ref, cmd.tau_ff, ctrl.x_ref])
+        est.append(np.r_[ctrl.force_estimate, ctrl.push_force])
+        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    return np.array(rows), np.array(est), np.array(ref), ctrl
+
+
+@pytest.mark.skipif(jit.find_compiler() is None, reason="no C compiler here")
+def test_compiled_cycle_runs_like_the_virtual_machine(robot: Robot, tmp_path, monkeypatch):
+    monkeypatch.setenv("RTASK_CACHE_DIR", str(tmp_path))
+    vm, vm_est, _, c_vm = _run(robot, "off")
+    cc, cc_est, _, c_cc = _run(robot, "on")
+    assert not c_vm.cycle.compiled and c_cc.cycle.compiled and c_cc.tc.qp.compiled
+    # the same closed loop, push included, to rounding (different evaluation order)
+    np.testing.assert_allclose(cc, vm, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(cc_est, vm_est, rtol=0, atol=1e-6)
+    assert np.abs(vm_est[:, 3:]).max() > 1.0  # the push was felt
+
+
+def test_fused_observer_matches_the_pinocchio_observer(robot: Robot) -> None:
+    _, est, ref, _ = _run(robot, "off", observe=True)
+    force = est[:, :3]
+    np.testing.assert_allclose(force, ref[:, :3], rtol=0, atol=1e-8)
+    assert np.abs(force[int(0.8 / 0.004)]).max() > 10.0  # during the push
+    # the push beyond the deadband, in the push's direction
+    during = est[int(0.8 / 0.004), 3:]
+    assert during[1] < -5.0
+
+
+def test_non_finite_torque_raises_and_keeps_the_observer(robot: Robot) -> None:
+    ctrl = Interpreter(parse(PROGRAM), robot, CompileOptions(jit="off"))
+    sim = Sim()
+    meas = sim.reset()
+    m = Measurements(tau=meas.tau)
+    for _ in range(3):
+        m.tau = np.zeros(robot.n) if meas.tau is None else meas.tau
+        cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
+        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    state = ctrl.cycle.obs.copy()
+    m.tau = np.full(robot.n, np.nan)
+    with pytest.raises(TaskRuntimeError, match="non-finite"):
+        ctrl.step(meas.q, meas.dq, m, meas.t)
+    assert np.array_equal(ctrl.cycle.obs, state)
+    with pytest.raises(TaskRuntimeError, match="non-finite"):
+        ctrl.step(np.full(robot.n, np.inf), meas.dq, Measurements(), meas.t)
