@@ -14,7 +14,11 @@ Measured (issue targets in ``docs/performance.md``):
   to 119 rows);
 - ``scaling_dof``: step p50 of a reach with a wall on synthetic 7- and 14-joint chains;
 - ``backends``: step p50 and non-optimal stage-1 cycles per available QP backend;
-- ``alloc_bytes_per_step``: bytes allocated per step after warm-up (tracemalloc).
+- ``alloc_bytes_per_step``: bytes allocated per step after warm-up (tracemalloc);
+- ``machine_jitter_us``: a fixed workload timed in the same blocks as the step: its p99 / p50
+  is what the machine alone does to a constant cost (preemption by other tenants);
+- ``jit``: whether the controller ran compiled, and the step p50 compiled and in CasADi's
+  virtual machine (``RTASK_JIT=off``, or no C compiler), interleaved.
 """
 
 from __future__ import annotations
@@ -57,13 +61,20 @@ def _cpu_model() -> str:
 class _StepLoop:
     """An Interpreter driving the sim; times only ``step`` (truth target, no perception)."""
 
-    def __init__(self, program: str, robot: Robot, cycles: int, backend: str = "daqp") -> None:
+    def __init__(
+        self,
+        program: str,
+        robot: Robot,
+        cycles: int,
+        backend: str = "daqp",
+        jit: str | None = None,
+    ) -> None:
         from reactive_dsl.compile import CompileOptions
         from reactive_dsl.runtime import Interpreter, Measurements
         from reactive_dsl.sim import Sim
 
         self.sim = Sim()
-        self.ctrl = Interpreter(parse(program), robot, CompileOptions(backend=backend))
+        self.ctrl = Interpreter(parse(program), robot, CompileOptions(backend=backend, jit=jit))
         self.meas = self.sim.reset()
         m = self.m = Measurements()
         m.target_position = self.sim.body_position("orange")
@@ -136,6 +147,29 @@ def _alloc_per_step(ctrl: Any, sim: Any, m: Any, steps: int = 300) -> float:
     allocated = sum(max(s.size_diff, 0) for s in stats)
     del before
     return allocated / steps
+
+
+class _FixedWork:
+    """A fixed, deterministic workload (small matrix products in numpy's C code), timed per
+    call: how much the machine alone spreads a constant cost (its p99 / p50)."""
+
+    def __init__(self, cycles: int) -> None:
+        self.a = np.random.default_rng(0).random((40, 40))
+        self.b = np.empty((40, 40))
+        self.times = np.zeros(cycles)
+        self.k = 0
+
+    def run(self, count: int) -> None:
+        a, b, perf = self.a, self.b, time.perf_counter_ns
+        for _ in range(min(count, self.times.size - self.k)):
+            t0 = perf()
+            for _ in range(8):
+                np.matmul(a, a, out=b)
+            self.times[self.k] = perf() - t0
+            self.k += 1
+
+    def result(self) -> dict[str, float]:
+        return _stats(self.times[50 : self.k] / 1000)
 
 
 class _MinkLoop:
@@ -302,9 +336,11 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     # a shared VM drift by up to 2x within a minute; the ratio is measured block against block)
     ours = _StepLoop(CASE_STUDY, robot, cycles)
     theirs = _MinkLoop(cycles) if _mink_available() else None
+    fixed = _FixedWork(cycles)
     gc.collect()
     for _ in range(0, cycles, 50):
         ours.run(50)
+        fixed.run(50)
         if theirs is not None:
             theirs.run(50)
     main = ours.result()
@@ -335,6 +371,15 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     for walls, loop in zip(wall_counts, loops, strict=True):
         r = loop.result()
         scaling.append({"walls": walls, "rows": r["rows"], "p50": float(np.median(r["total_us"]))})
+    # the same step with CasADi's virtual machine (no C compiler) beside the compiled one
+    vm = _StepLoop(CASE_STUDY, robot, cycles // 2, jit="off")
+    cc = _StepLoop(CASE_STUDY, robot, cycles // 2)
+    _interleave([vm, cc], cycles // 2)
+    jit_rows = {
+        "compiled": bool(cc.ctrl.cycle.compiled and cc.ctrl.tc.qp.compiled),
+        "p50": float(np.median(cc.result()["total_us"])),
+        "vm_p50": float(np.median(vm.result()["total_us"])),
+    }
     backends: dict[str, Any] = {}
     bloops = {}
     for name in available_backends():
@@ -360,6 +405,8 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "components_us": comp,
         "mink_us": mink_us,
         "ratio_vs_mink": None if mink_us is None else step["p50"] / mink_us["p50"],
+        "machine_jitter_us": fixed.result(),
+        "jit": jit_rows,
         "realtime_factor_truth": realtime_factor("truth"),
         "realtime_factor_camera": realtime_factor("camera"),
         "scaling": scaling,

@@ -213,6 +213,12 @@ def bench_cmd(
         t.add_row("mink (update + solve_ik)", f"{mk['p50']:.1f}", f"{mk['p99']:.1f}",
                   f"{mk['max']:.1f}")  # fmt: skip
         t.add_row("ratio ours / mink (p50)", f"{r['ratio_vs_mink']:.2f}", "", "")
+    fw = r["machine_jitter_us"]
+    t.add_row("fixed workload (machine jitter)", f"{fw['p50']:.1f}", f"{fw['p99']:.1f}",
+              f"{fw['max']:.1f}")  # fmt: skip
+    j = r["jit"]
+    t.add_row(f"step compiled ({'yes' if j['compiled'] else 'no'}) / virtual machine",
+              f"{j['p50']:.1f} / {j['vm_p50']:.1f}", "", "")  # fmt: skip
     for sc in r["scaling"]:
         t.add_row(f"step, {sc['walls']} walls ({sc['rows']} rows)", f"{sc['p50']:.1f}", "", "")
     for sc in r["scaling_dof"]:

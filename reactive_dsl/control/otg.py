@@ -72,6 +72,7 @@ class TaskOTG:
         self._inp = InputParameter(dofs)
         self._out = OutputParameter(dofs)
         self._inp.synchronization = Synchronization.Phase
+        self._synchronized = True
         self.x_next = np.zeros(dofs)
         self.dx_next = np.zeros(dofs)
         self.ddx_next = np.zeros(dofs)
@@ -173,13 +174,13 @@ class TaskOTG:
         self.message = why
         self._planned = False
 
-    def set_velocity_limits_unchecked(self, v_max: np.ndarray) -> None:
+    def set_velocity_limits_unchecked(self, v_max: list[float]) -> None:
         """Per-cycle fast path of :meth:`set_limits` for the velocity bound alone.
 
-        The caller guarantees ``v_max`` is ``(dofs,)``, finite and positive (no check here).
+        The caller guarantees ``v_max`` is ``dofs`` finite positive floats (no check here).
         """
         self.v_max[:] = v_max
-        self._inp.max_velocity = v_max.tolist()
+        self._inp.max_velocity = v_max
 
     def set_synchronized(self, synchronized: bool) -> None:
         """Phase-synchronise the axes (a straight line from rest) or plan each axis alone.
@@ -189,7 +190,11 @@ class TaskOTG:
         an axis *away* from its target to last as long as the slowest axis (measured under a
         push against a wall). Planning each axis alone never does that.
         """
-        self._inp.synchronization = Synchronization.Phase if synchronized else Synchronization.No
+        if synchronized != self._synchronized:
+            self._synchronized = synchronized
+            self._inp.synchronization = (
+                Synchronization.Phase if synchronized else Synchronization.No
+            )
 
     @property
     def ok(self) -> bool:

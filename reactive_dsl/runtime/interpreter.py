@@ -131,7 +131,7 @@ class Interpreter:
             OTG_JERK_PER_ACCEL * np.r_[np.full(3, tc.accel), np.full(3, ANGULAR_ACCEL_RAD_S2)],
         )
         self._v_lin = tc.speed
-        self._v_max = np.r_[np.full(3, tc.speed), np.full(3, ANGULAR_SPEED_RAD_S)]
+        self._v_max = [tc.speed] * 3 + [ANGULAR_SPEED_RAD_S] * 3  # Ruckig's, set per cycle
         self.p = tc.qp.p
         self._s = tc.slices
         self._write_constants()
@@ -456,15 +456,20 @@ class Interpreter:
         plan would slow, or even send away, the axes the push does not act on to match the
         pushed one (measured against a wall).
         """
-        v = self._v_max
+        v_lin = self._v_lin
         pushed = self._pushed()
         self.otg.set_synchronized(not pushed)
-        d = self.goal[:3] - self.x[:3]
-        norm = float(np.sqrt(d @ d))
+        g, x = self.goal, self.x
+        d0, d1, d2 = g[0] - x[0], g[1] - x[1], g[2] - x[2]
+        norm = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        v = self._v_max
         if not pushed and norm > 1e-4:
-            np.abs(d, out=v[:3])
-            v[:3] *= self._v_lin / norm
-            np.maximum(v[:3], 0.05 * self._v_lin, out=v[:3])
+            k, floor = v_lin / norm, 0.05 * v_lin
+            v[0], v[1], v[2] = (
+                max(abs(d0) * k, floor),
+                max(abs(d1) * k, floor),
+                max(abs(d2) * k, floor),
+            )
         else:
-            v[:3] = self._v_lin
+            v[0] = v[1] = v[2] = v_lin
         self.otg.set_velocity_limits_unchecked(v)
