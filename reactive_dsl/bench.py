@@ -10,8 +10,8 @@ Measured (issue targets in ``docs/performance.md``):
   same process, interleaved with ours in blocks of 50 cycles; ``ratio_vs_mink`` = our p50 /
   mink's p50 (None without mink);
 - ``realtime_factor_truth`` / ``realtime_factor_camera``: simulated / wall seconds of whole runs;
-- ``scaling``: step p50 against the number of QP rows (1 ... 50 walls on TCP and elbow, up
-  to 119 rows);
+- ``scaling``: step p50 (and the QP's share, data + both stages) against the number of QP
+  rows (1 ... 50 walls on TCP and elbow, up to 119 rows);
 - ``scaling_dof``: step p50 of a reach with a wall on synthetic 7- and 14-joint chains;
 - ``backends``: step p50 and non-optimal stage-1 cycles per available QP backend;
 - ``alloc_bytes_per_step``: bytes allocated per step after warm-up (tracemalloc);
@@ -370,7 +370,15 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     scaling = []
     for walls, loop in zip(wall_counts, loops, strict=True):
         r = loop.result()
-        scaling.append({"walls": walls, "rows": r["rows"], "p50": float(np.median(r["total_us"]))})
+        qp = r["parts_us"][:, 2:5].sum(axis=1)
+        scaling.append(
+            {
+                "walls": walls,
+                "rows": r["rows"],
+                "p50": float(np.median(r["total_us"])),
+                "qp_p50": float(np.median(qp)),  # data + both stages: the solver's own share
+            }
+        )
     # the same step with CasADi's virtual machine (no C compiler) beside the compiled one
     vm = _StepLoop(CASE_STUDY, robot, cycles // 2, jit="off")
     cc = _StepLoop(CASE_STUDY, robot, cycles // 2)

@@ -220,7 +220,8 @@ def bench_cmd(
     t.add_row(f"step compiled ({'yes' if j['compiled'] else 'no'}) / virtual machine",
               f"{j['p50']:.1f} / {j['vm_p50']:.1f}", "", "")  # fmt: skip
     for sc in r["scaling"]:
-        t.add_row(f"step, {sc['walls']} walls ({sc['rows']} rows)", f"{sc['p50']:.1f}", "", "")
+        t.add_row(f"step, {sc['walls']} walls ({sc['rows']} rows; QP {sc['qp_p50']:.1f})",
+                  f"{sc['p50']:.1f}", "", "")  # fmt: skip
     for sc in r["scaling_dof"]:
         t.add_row(f"step, {sc['dof']}-joint chain ({sc['rows']} rows)", f"{sc['p50']:.1f}", "", "")
     for name, b in r["backends"].items():
