@@ -124,20 +124,30 @@ def compile_functions(fns: list[ca.Function], mode: str | None = None) -> list[c
         "\0".join([src, cc, " ".join(_FLAGS), ca.__version__]).encode()
     ).hexdigest()[:24]
     lib = cache_dir() / f"rtask_{key}.so"
-    if not lib.exists():
-        if key in _FAILED:
-            return list(fns)
-        try:
-            _build(src, lib, cc)
-        except (OSError, SolverError) as e:
-            _FAILED.add(key)
-            if mode == "on":
-                raise SolverError(f"cannot compile the controller: {e}") from e
-            warnings.warn(
-                f"controller not compiled ({e}); running CasADi's virtual machine",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            return list(fns)
-    compiled = {f.name(): ca.external(f.name(), str(lib)) for f in sx}
+    if key in _FAILED:
+        return list(fns)
+    try:
+        compiled = _load(sx, lib, src, cc)
+    except (OSError, RuntimeError, SolverError) as e:
+        _FAILED.add(key)
+        if mode == "on":
+            raise SolverError(f"cannot compile the controller: {e}") from e
+        warnings.warn(
+            f"controller not compiled ({e}); running CasADi's virtual machine",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return list(fns)
     return [compiled.get(f.name(), f) for f in fns]
+
+
+def _load(sx: list[ca.Function], lib: Path, src: str, cc: str) -> dict[str, ca.Function]:
+    """The functions from ``lib``, built first if it is missing or cannot be loaded."""
+    if not lib.exists():
+        _build(src, lib, cc)
+    try:
+        return {f.name(): ca.external(f.name(), str(lib)) for f in sx}
+    except RuntimeError:  # a damaged file in the cache: build it again, once
+        lib.unlink(missing_ok=True)
+        _build(src, lib, cc)
+        return {f.name(): ca.external(f.name(), str(lib)) for f in sx}

@@ -93,3 +93,21 @@ def test_case_study_qp_data_identical_compiled_or_not(cache) -> None:
         for k in range(8):
             a, b = vm._d1.arrays[("res", k)], cc._d1.arrays[("res", k)]
             assert np.allclose(a, b, rtol=1e-12, atol=1e-12, equal_nan=True), k
+
+
+def test_damaged_library_is_rebuilt(cache) -> None:
+    jit.compile_functions([_fn("damaged")], "on")
+    (lib,) = cache.glob("rtask_*.so")
+    lib.write_bytes(b"not a shared library")
+    (f,) = jit.compile_functions([_fn("damaged")], "on")
+    assert not f.is_a("SXFunction")
+    assert np.allclose(np.array(f([1.0, 2.0, 3.0])[1]), 14.0)
+
+
+def test_unwritable_cache_falls_back(tmp_path, monkeypatch) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("a file where the cache directory should be")
+    monkeypatch.setenv("RTASK_CACHE_DIR", str(blocker / "cache"))
+    with pytest.warns(RuntimeWarning, match="not compiled"):
+        f = jit.compile_functions([_fn("unwritable")], "auto")[0]
+    assert f.is_a("SXFunction")
