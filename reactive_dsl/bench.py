@@ -3,12 +3,13 @@
 Measured (issue targets in ``docs/performance.md``):
 
 - ``step_us``: :meth:`Interpreter.step` (everything but the simulator) over a full case-study
-  run in the bundled scene, with its components (kinematics, otg, qp_data, stage1, stage2,
-  other = observer, admittance, glue);
+  run in the bundled scene, on its own, with its components (kinematics = the compiled sense
+  function, otg, qp_data, stage1, stage2, other = goal logic, admittance, output, glue);
+- ``step_interleaved_us``: the same step interleaved with mink and the fixed workload;
 - ``mink_us``: mink's per-cycle time (update + ``solve_ik`` with a FrameTask, configuration and
   velocity limits, DAQP) on the same arm without its fingers, tracking a moving target, in the
-  same process, interleaved with ours in blocks of 50 cycles; ``ratio_vs_mink`` = our p50 /
-  mink's p50 (None without mink);
+  same process, interleaved with ours in blocks of 50 cycles; ``ratio_vs_mink`` = our
+  interleaved p50 / mink's p50 (None without mink);
 - ``realtime_factor_truth`` / ``realtime_factor_camera``: simulated / wall seconds of whole runs;
 - ``scaling``: step p50 (and the QP's share, data + both stages) against the number of QP
   rows (1 ... 50 walls on TCP and elbow, up to 119 rows);
@@ -332,8 +333,14 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
 
     cycles = 300 if quick else 1500
     robot = Robot.bundled()
-    # ours and mink alternate in blocks of 50 cycles, so both see the same machine (figures on
-    # a shared VM drift by up to 2x within a minute; the ratio is measured block against block)
+    # target 1: the step over a full run of its own (the simulator between steps, nothing else)
+    alone = _StepLoop(CASE_STUDY, robot, cycles)
+    gc.collect()
+    alone.run(cycles)
+    main = alone.result()
+    # target 2: ours and mink alternate in blocks of 50 cycles, so both see the same machine
+    # (figures on a shared VM drift by up to 2x within a minute; the ratio is measured block
+    # against block), with a fixed workload beside them as the machine's own spread
     ours = _StepLoop(CASE_STUDY, robot, cycles)
     theirs = _MinkLoop(cycles) if _mink_available() else None
     fixed = _FixedWork(cycles)
@@ -343,7 +350,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         fixed.run(50)
         if theirs is not None:
             theirs.run(50)
-    main = ours.result()
+    interleaved = _stats(ours.result()["total_us"])
     total, parts = main["total_us"], main["parts_us"]
     comp = {
         "kinematics": float(np.median(parts[:, 0])),
@@ -412,7 +419,8 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
         "step_us": step,
         "components_us": comp,
         "mink_us": mink_us,
-        "ratio_vs_mink": None if mink_us is None else step["p50"] / mink_us["p50"],
+        "step_interleaved_us": interleaved,
+        "ratio_vs_mink": None if mink_us is None else interleaved["p50"] / mink_us["p50"],
         "machine_jitter_us": fixed.result(),
         "jit": jit_rows,
         "realtime_factor_truth": realtime_factor("truth"),

@@ -208,6 +208,9 @@ def bench_cmd(
               f"{s['max']:.1f}")  # fmt: skip
     for name, v in r["components_us"].items():
         t.add_row(f"  {name}", f"{v:.1f}", "", "")
+    si = r["step_interleaved_us"]
+    t.add_row("step, interleaved with mink", f"{si['p50']:.1f}", f"{si['p99']:.1f}",
+              f"{si['max']:.1f}")  # fmt: skip
     if r["mink_us"] is not None:
         mk = r["mink_us"]
         t.add_row("mink (update + solve_ik)", f"{mk['p50']:.1f}", f"{mk['p99']:.1f}",

@@ -24,5 +24,5 @@ def test_bench_quick_writes_the_contract_keys(tmp_path: Path) -> None:
     assert all(v > 0 for v in r["step_us"].values())
     assert r["scaling"][0]["rows"] < r["scaling"][-1]["rows"]
     assert r["scaling_dof"][0]["dof"] == 7 and r["scaling_dof"][0]["p50"] > 0
-    assert r["machine_jitter_us"]["p50"] > 0
+    assert r["machine_jitter_us"]["p50"] > 0 and r["step_interleaved_us"]["p50"] > 0
     assert set(r["jit"]) == {"compiled", "p50", "vm_p50"} and r["jit"]["vm_p50"] > 0
