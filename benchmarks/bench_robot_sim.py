@@ -6,6 +6,8 @@ Measured per call (median and 99th percentile, µs):
 
 - ``Robot.update``: every per-cycle quantity of the controller's Pinocchio model (frame
   poses, Jacobians, ``J̇q̇``, ``B(q)``, ``h(q, q̇)``) at a moving state;
+- ``symbolic update``: the same quantities from ``robot/symbolic.py`` as one compiled CasADi
+  function through its buffer (what the controller's *sense* step evaluates), same states;
 - ``4 x mj_step``: the bare physics of one control period (MuJoCo's own stepping);
 - ``Sim.step``: one control period as the runtime calls it (servo command, 4 substeps, pushes,
   sensors into ``Measured``);
@@ -64,6 +66,42 @@ def bench_robot_update(n: int) -> dict[str, float]:
         robot.update(qs[i], dqs[i])
 
     return _stats(_times_us(call, n))
+
+
+def bench_symbolic_update(n: int) -> dict[str, float]:
+    import casadi as ca
+
+    from reactive_dsl.control.jit import compile_functions
+    from reactive_dsl.control.qp import BoundFunction
+    from reactive_dsl.robot.symbolic import SymbolicRobot
+
+    robot = Robot.bundled()
+    q, dq = ca.SX.sym("q", robot.n), ca.SX.sym("dq", robot.n)
+    sr = SymbolicRobot(robot.model, q, dq)
+    outs = []
+    for fid in robot._fids:
+        fe = sr.frame(fid)
+        outs += [fe.pos, fe.rot, fe.jac, fe.drift]
+    outs += [sr.mass_matrix(), sr.nonlinear_effects()]
+    (fn,) = compile_functions([ca.Function("bench_update", [q, dq], outs, {"cse": True})])
+    b = BoundFunction(fn)
+    qa, dqa = b.arg(0), b.arg(1)
+    for i in range(fn.n_out()):
+        b.res(i)
+    rng = np.random.default_rng(0)
+    qs = rng.uniform(robot.q_min, robot.q_max, (64, robot.n))
+    dqs = rng.uniform(-robot.dq_max, robot.dq_max, (64, robot.n))
+    k = [0]
+
+    def call() -> None:
+        i = k[0] = (k[0] + 1) % 64
+        qa[:] = qs[i]
+        dqa[:] = dqs[i]
+        b.trigger()
+
+    out = _stats(_times_us(call, n))
+    out["compiled"] = not fn.is_a("SXFunction")
+    return out
 
 
 def _hold(sim: Sim) -> Callable[[], object]:
@@ -133,6 +171,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     results: dict[str, object] = {
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
         "robot_update": bench_robot_update(args.n),
+        "symbolic_update": bench_symbolic_update(args.n),
         "mj_step_x4": bench_mj_steps(args.n),
         "sim_step": bench_sim_step(args.n, "nominal"),
         "sim_step_push": bench_sim_step(args.n, "push"),
@@ -144,6 +183,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     print(f"{'measurement':<34} {'median µs':>10} {'p99 µs':>10}")
     rows = [
         ("Robot.update (all per-cycle terms)", "robot_update"),
+        ("same, symbolic (compiled CasADi)", "symbolic_update"),
         ("4 x mj_step (bare physics)", "mj_step_x4"),
         ("Sim.step (servo + 4 substeps)", "sim_step"),
         ("Sim.step, push scenario", "sim_step_push"),
