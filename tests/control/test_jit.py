@@ -40,8 +40,11 @@ def test_compiled_function_matches_and_is_cached(cache) -> None:
     stamp = libs[0].stat().st_mtime_ns
     jit.compile_functions([_fn()], "on")  # same source: loaded, not rebuilt
     assert [p.stat().st_mtime_ns for p in cache.glob("rtask_*.so")] == [stamp]
-    jit.compile_functions([_fn(scale=3.0)], "on")  # other code: another library
+    (g,) = jit.compile_functions([_fn(scale=3.0)], "on")  # other code: another library
     assert len(list(cache.glob("rtask_*.so"))) == 2
+    # same function name in two libraries loaded in one process: each keeps its own code
+    assert np.allclose(np.array(f(x)[0]).ravel(), 2.0 * np.sin(x))
+    assert np.allclose(np.array(g(x)[0]).ravel(), 3.0 * np.sin(x))
 
 
 def test_off_and_oversized_stay_in_the_virtual_machine(cache, monkeypatch) -> None:
@@ -111,3 +114,21 @@ def test_unwritable_cache_falls_back(tmp_path, monkeypatch) -> None:
     with pytest.warns(RuntimeWarning, match="not compiled"):
         f = jit.compile_functions([_fn("unwritable")], "auto")[0]
     assert f.is_a("SXFunction")
+
+
+def test_two_compiled_controllers_in_one_process_keep_their_own_code(cache) -> None:
+    """Same function names and shapes, other code: each answers with its own numbers."""
+    robot = Robot.bundled()
+    progs = [parse(f"reach [0.4, 0.3, 0.3] wall y {op} 0.2") for op in (">=", "<=")]
+    compiled = [compile_program(p, robot, CompileOptions(jit="on")).qp for p in progs]
+    vms = [compile_program(p, robot, CompileOptions(jit="off")).qp for p in progs]
+    assert len(list(cache.glob("rtask_*.so"))) == 2
+    p = np.random.default_rng(4).normal(size=compiled[0].p.size)
+    outs = []
+    for qp in compiled + vms:
+        qp.p[:] = p
+        qp._d1.trigger()
+        outs.append(np.concatenate([qp._d1.arrays[("res", k)] for k in range(8)]))
+    assert np.allclose(outs[0], outs[2], equal_nan=True)
+    assert np.allclose(outs[1], outs[3], equal_nan=True)
+    assert not np.allclose(outs[0], outs[1], equal_nan=True)
