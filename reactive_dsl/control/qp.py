@@ -573,6 +573,16 @@ class TwoStageQP:
         ubz = ca.vertcat(ubu, _INF * ca.SX.ones(2 * ns, 1))
         return [ca.densify(v) for v in (Hr, gr, Ar, lbr, ubr, lbz, ubz)]
 
+    def warm_up(self) -> None:
+        """Evaluate the data and check functions once at the current :attr:`p` (their first
+        call pages in compiled code and allocates work memory); the solvers are not called
+        and :attr:`result` is unchanged."""
+        self._d1.trigger()
+        self._c1[0].trigger()
+        if self.second_stage:
+            self._d2.trigger()
+            self._c2[0].trigger()
+
     # -- per cycle ---------------------------------------------------------------------
 
     @staticmethod

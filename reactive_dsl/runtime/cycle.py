@@ -227,6 +227,18 @@ class CycleFunctions:
         )  # fmt: skip
         return [sense, reference, output], len(outs)
 
+    def warm_up(self) -> None:
+        """Run each function once on the arrays as they are (the first call of a compiled
+        function pages in its code and allocates CasADi's work memory: ~250 µs for *sense*).
+
+        Leaves no state behind: the observer's result is not committed and :meth:`reset`
+        clears the admittance.
+        """
+        self._sense.trigger()
+        self._reference.trigger()
+        self._output.trigger()
+        self.reset()
+
     # ------------------------------------------------------------------ per cycle
     def reset(self) -> None:
         """Forget the observer's and the admittance's state."""
@@ -234,6 +246,7 @@ class CycleFunctions:
         self._flags[:] = 0.0
         self._adm[:] = 0.0
         self._adm_mid[:] = 0.0
+        self.ddx[:] = 0.0
 
     def sense(self, tau_valid: bool) -> bool:
         """Step 1 at :attr:`q`, :attr:`dq`, :attr:`tau`; False if a measurement is not finite.

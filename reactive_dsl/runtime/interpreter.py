@@ -155,6 +155,8 @@ class Interpreter:
         self.x, self.dx, self.ddx = cy.x, cy.dx, cy.ddx
         self.x_ref, self.dx_ref = cy.x_ref, cy.dx_ref
         self.R_goal = cy.R_goal
+        cy.warm_up()  # the first call of each function costs ~10x a later one
+        tc.qp.warm_up()
         #: The QP's joint accelerations of the last step (n,), rad/s².
         self.u = tc.qp.result.u
         #: Estimated external force at the TCP (3,), N (the momentum observer, no sensor).
@@ -218,14 +220,14 @@ class Interpreter:
         if self._point_target is not None:
             self.R_goal[:] = R
             return
-        z = np.array([0.0, 0.0, -1.0])
-        x = R[:, 0] - (R[:, 0] @ z) * z
-        if np.linalg.norm(x) < 1e-6:  # start x axis vertical: use the start y axis instead
-            x = np.cross(R[:, 1], z)
-        x /= np.linalg.norm(x)
-        self.R_goal[:, 0] = x
-        self.R_goal[:, 1] = np.cross(z, x)
-        self.R_goal[:, 2] = z
+        # z = (0, 0, -1); x = the start x axis without its z part; y = z × x (plain floats:
+        # np.cross costs ~20 µs a call, and this runs inside the first cycle)
+        x0, x1 = float(R[0, 0]), float(R[1, 0])
+        if math.hypot(x0, x1) < 1e-6:  # start x axis vertical: use y × z of the start y axis
+            x0, x1 = -float(R[1, 1]), float(R[0, 1])
+        norm = math.hypot(x0, x1)
+        x0, x1 = x0 / norm, x1 / norm
+        self.R_goal[:] = ((x0, x1, 0.0), (x1, -x0, 0.0), (0.0, 0.0, -1.0))
 
     def set_target(self, position: np.ndarray) -> None:
         """Move a point target (``reach [x, y, z]``) while running; the next cycle re-plans.
