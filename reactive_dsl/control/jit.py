@@ -16,11 +16,13 @@ Mode (``CompileOptions.jit``, default from the ``RTASK_JIT`` environment variabl
 - ``"off"``: never compile.
 
 The cache lives in ``$RTASK_CACHE_DIR``, else ``$XDG_CACHE_HOME/reactive_dsl``, else
-``~/.cache/reactive_dsl``; deleting it is always safe.
+``~/.cache/reactive_dsl``; deleting it is always safe. It keeps the :data:`CACHE_SIZE` libraries
+used most recently (about 100–300 kB each) and deletes older ones when it builds a new one.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -40,6 +42,8 @@ _FLAGS = ("-O1", "-shared", "-fPIC", "-fno-math-errno")
 #: Functions larger than this stay in the virtual machine: compile time grows faster than
 #: linearly with the size of one C function (gcc -O1 on a 92k-instruction one: minutes).
 MAX_INSTRUCTIONS = 40_000
+#: Libraries kept in the cache (least recently used ones beyond this are deleted).
+CACHE_SIZE = 200
 _FAILED: set[str] = set()  # libraries whose compilation failed in this process (no retry)
 
 
@@ -141,10 +145,27 @@ def compile_functions(fns: list[ca.Function], mode: str | None = None) -> list[c
     return [compiled.get(f.name(), f) for f in fns]
 
 
+def _prune(folder: Path, keep: int) -> None:
+    """Delete all but the ``keep`` most recently used libraries (best effort)."""
+    libs = []
+    for path in folder.glob("rtask_*.so"):
+        try:
+            libs.append((path.stat().st_mtime, path))
+        except OSError:
+            continue
+    libs.sort(reverse=True)
+    for _, path in libs[keep:]:
+        path.unlink(missing_ok=True)
+
+
 def _load(sx: list[ca.Function], lib: Path, src: str, cc: str) -> dict[str, ca.Function]:
     """The functions from ``lib``, built first if it is missing or cannot be loaded."""
-    if not lib.exists():
+    if lib.exists():
+        with contextlib.suppress(OSError):  # a read-only cache still loads
+            os.utime(lib)  # most recently used: kept by the next prune
+    else:
         _build(src, lib, cc)
+        _prune(lib.parent, CACHE_SIZE)
     try:
         return {f.name(): ca.external(f.name(), str(lib)) for f in sx}
     except RuntimeError:  # a damaged file in the cache: build it again, once

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -37,9 +40,9 @@ def test_compiled_function_matches_and_is_cached(cache) -> None:
         assert np.array_equal(np.array(a), np.array(b))
     libs = list(cache.glob("rtask_*.so"))
     assert len(libs) == 1
-    stamp = libs[0].stat().st_mtime_ns
+    inode = libs[0].stat().st_ino
     jit.compile_functions([_fn()], "on")  # same source: loaded, not rebuilt
-    assert [p.stat().st_mtime_ns for p in cache.glob("rtask_*.so")] == [stamp]
+    assert [p.stat().st_ino for p in cache.glob("rtask_*.so")] == [inode]
     (g,) = jit.compile_functions([_fn(scale=3.0)], "on")  # other code: another library
     assert len(list(cache.glob("rtask_*.so"))) == 2
     # same function name in two libraries loaded in one process: each keeps its own code
@@ -132,3 +135,20 @@ def test_two_compiled_controllers_in_one_process_keep_their_own_code(cache) -> N
     assert np.allclose(outs[0], outs[2], equal_nan=True)
     assert np.allclose(outs[1], outs[3], equal_nan=True)
     assert not np.allclose(outs[0], outs[1], equal_nan=True)
+
+
+def test_cache_keeps_the_most_recently_used(cache, monkeypatch) -> None:
+    monkeypatch.setattr(jit, "CACHE_SIZE", 2)
+
+    def build(scale: float) -> Path:
+        before = set(cache.glob("rtask_*.so"))
+        jit.compile_functions([_fn("lru", scale)], "on")
+        (new,) = set(cache.glob("rtask_*.so")) - before
+        return new
+
+    a, b = build(1.0), build(2.0)
+    os.utime(a, (1, 1))  # a is the oldest ...
+    os.utime(b, (2, 2))
+    jit.compile_functions([_fn("lru", 1.0)], "on")  # ... until it is used again
+    c = build(3.0)  # a third library: the least recently used one (b) goes
+    assert a.exists() and c.exists() and not b.exists()
