@@ -54,11 +54,16 @@ def _stats(us: np.ndarray) -> dict[str, float]:
     }
 
 
-def bench_robot_update(n: int) -> dict[str, float]:
-    robot = Robot.bundled()
+def _states(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """64 random states within the limits, cycled through by both update benchmarks."""
     rng = np.random.default_rng(0)
     qs = rng.uniform(robot.q_min, robot.q_max, (64, robot.n))
-    dqs = rng.uniform(-robot.dq_max, robot.dq_max, (64, robot.n))
+    return qs, rng.uniform(-robot.dq_max, robot.dq_max, (64, robot.n))
+
+
+def bench_robot_update(n: int) -> dict[str, float]:
+    robot = Robot.bundled()
+    qs, dqs = _states(robot)
     k = [0]
 
     def call() -> None:
@@ -88,9 +93,7 @@ def bench_symbolic_update(n: int) -> dict[str, float]:
     qa, dqa = b.arg(0), b.arg(1)
     for i in range(fn.n_out()):
         b.res(i)
-    rng = np.random.default_rng(0)
-    qs = rng.uniform(robot.q_min, robot.q_max, (64, robot.n))
-    dqs = rng.uniform(-robot.dq_max, robot.dq_max, (64, robot.n))
+    qs, dqs = _states(robot)
     k = [0]
 
     def call() -> None:
