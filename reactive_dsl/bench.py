@@ -3,7 +3,8 @@
 Measured (issue targets in ``docs/performance.md``):
 
 - ``step_us``: :meth:`Interpreter.step` (everything but the simulator) over a full case-study
-  run in the bundled scene, on its own, with its components (kinematics = the compiled sense
+  run in the bundled scene under the built-in push (1500 cycles: the approach, reached after
+  ~2 s, then the hold), on its own, with its components (kinematics = the compiled sense
   function, otg, qp_data, stage1, stage2, other = goal logic, admittance, output, glue);
 - ``step_interleaved_us``: the same step interleaved with mink and the fixed workload;
 - ``mink_us``: mink's per-cycle time (update + ``solve_ik`` with a FrameTask, configuration and
@@ -37,6 +38,10 @@ from reactive_dsl.robot import ARM_PATH, Robot
 
 CASE_STUDY = "reach orange keep_visible 0 px wall y >= 0.2 m for tcp, elbow compliant robust"
 TS = 0.004
+#: The case study's scenario (40 N towards the wall during the approach, as `rtask reproduce`):
+#: the step measured under the push costs more than without it (more active rows, the
+#: admittance and the feed-forward engaged), so the targets are checked under it.
+PUSH = "push"
 
 
 def _stats(us: np.ndarray) -> dict[str, float]:
@@ -69,12 +74,13 @@ class _StepLoop:
         cycles: int,
         backend: str = "daqp",
         jit: str | None = None,
+        scenario: str | None = None,
     ) -> None:
         from reactive_dsl.compile import CompileOptions
         from reactive_dsl.runtime import Interpreter, Measurements
-        from reactive_dsl.sim import Sim
+        from reactive_dsl.sim import Sim, load_scenario
 
-        self.sim = Sim()
+        self.sim = Sim(scenario=None if scenario is None else load_scenario(scenario))
         self.ctrl = Interpreter(parse(program), robot, CompileOptions(backend=backend, jit=jit))
         self.meas = self.sim.reset()
         m = self.m = Measurements()
@@ -334,14 +340,14 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     cycles = 300 if quick else 1500
     robot = Robot.bundled()
     # target 1: the step over a full run of its own (the simulator between steps, nothing else)
-    alone = _StepLoop(CASE_STUDY, robot, cycles)
+    alone = _StepLoop(CASE_STUDY, robot, cycles, scenario=PUSH)
     gc.collect()
     alone.run(cycles)
     main = alone.result()
     # target 2: ours and mink alternate in blocks of 50 cycles, so both see the same machine
     # (figures on a shared VM drift by up to 2x within a minute; the ratio is measured block
     # against block), with a fixed workload beside them as the machine's own spread
-    ours = _StepLoop(CASE_STUDY, robot, cycles)
+    ours = _StepLoop(CASE_STUDY, robot, cycles, scenario=PUSH)
     theirs = _MinkLoop(cycles) if _mink_available() else None
     fixed = _FixedWork(cycles)
     gc.collect()
@@ -387,8 +393,8 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
             }
         )
     # the same step with CasADi's virtual machine (no C compiler) beside the compiled one
-    vm = _StepLoop(CASE_STUDY, robot, cycles // 2, jit="off")
-    cc = _StepLoop(CASE_STUDY, robot, cycles // 2)
+    vm = _StepLoop(CASE_STUDY, robot, cycles // 2, jit="off", scenario=PUSH)
+    cc = _StepLoop(CASE_STUDY, robot, cycles // 2, scenario=PUSH)
     _interleave([vm, cc], cycles // 2)
     jit_rows = {
         "compiled": bool(cc.ctrl.cycle.compiled and cc.ctrl.tc.qp.compiled),
@@ -399,7 +405,7 @@ def run_bench(quick: bool = False) -> dict[str, Any]:
     bloops = {}
     for name in available_backends():
         try:
-            bloops[name] = _StepLoop(CASE_STUDY, robot, cycles // 2, backend=name)
+            bloops[name] = _StepLoop(CASE_STUDY, robot, cycles // 2, backend=name, scenario=PUSH)
         except Exception as e:
             backends[name] = {"error": str(e)}
     _interleave(list(bloops.values()), cycles // 2)
