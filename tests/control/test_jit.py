@@ -15,7 +15,7 @@ from reactive_dsl.errors import SolverError
 from reactive_dsl.language import parse
 from reactive_dsl.robot import Robot
 
-pytestmark = pytest.mark.skipif(jit.find_compiler() is None, reason="no C compiler here")
+needs_cc = pytest.mark.skipif(jit.find_compiler() is None, reason="no C compiler here")
 
 CASE_STUDY = "reach orange keep_visible 0 px wall y >= 0.2 m for tcp, elbow compliant robust"
 
@@ -31,6 +31,7 @@ def cache(tmp_path, monkeypatch):
     return tmp_path
 
 
+@needs_cc
 def test_compiled_function_matches_and_is_cached(cache) -> None:
     (f,) = jit.compile_functions([_fn()], "on")
     assert not f.is_a("SXFunction")
@@ -50,6 +51,7 @@ def test_compiled_function_matches_and_is_cached(cache) -> None:
     assert np.allclose(np.array(g(x)[0]).ravel(), 3.0 * np.sin(x))
 
 
+@needs_cc
 def test_off_and_oversized_stay_in_the_virtual_machine(cache, monkeypatch) -> None:
     assert jit.compile_functions([_fn()], "off")[0].is_a("SXFunction")
     monkeypatch.setattr(jit, "MAX_INSTRUCTIONS", 3)
@@ -82,6 +84,7 @@ def test_unknown_mode_and_environment(monkeypatch) -> None:
     assert jit.default_mode() == "auto"
 
 
+@needs_cc
 def test_case_study_qp_data_identical_compiled_or_not(cache) -> None:
     """The compiled QP data and solves give the virtual machine's numbers on random params."""
     robot = Robot.bundled()
@@ -101,6 +104,7 @@ def test_case_study_qp_data_identical_compiled_or_not(cache) -> None:
             assert np.allclose(a, b, rtol=1e-12, atol=1e-12, equal_nan=True), k
 
 
+@needs_cc
 def test_damaged_library_is_rebuilt(cache) -> None:
     jit.compile_functions([_fn("damaged")], "on")
     (lib,) = cache.glob("rtask_*.so")
@@ -110,6 +114,7 @@ def test_damaged_library_is_rebuilt(cache) -> None:
     assert np.allclose(np.array(f([1.0, 2.0, 3.0])[1]), 14.0)
 
 
+@needs_cc
 def test_unwritable_cache_falls_back(tmp_path, monkeypatch) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("a file where the cache directory should be")
@@ -119,6 +124,7 @@ def test_unwritable_cache_falls_back(tmp_path, monkeypatch) -> None:
     assert f.is_a("SXFunction")
 
 
+@needs_cc
 def test_two_compiled_controllers_in_one_process_keep_their_own_code(cache) -> None:
     """Same function names and shapes, other code: each answers with its own numbers."""
     robot = Robot.bundled()
@@ -137,6 +143,7 @@ def test_two_compiled_controllers_in_one_process_keep_their_own_code(cache) -> N
     assert not np.allclose(outs[0], outs[1], equal_nan=True)
 
 
+@needs_cc
 def test_cache_keeps_the_most_recently_used(cache, monkeypatch) -> None:
     monkeypatch.setattr(jit, "CACHE_SIZE", 2)
 
