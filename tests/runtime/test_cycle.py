@@ -88,3 +88,28 @@ def test_non_finite_torque_raises_and_keeps_the_observer(robot: Robot) -> None:
     assert np.array_equal(ctrl.cycle.obs, state)
     with pytest.raises(TaskRuntimeError, match="non-finite"):
         ctrl.step(np.full(robot.n, np.inf), meas.dq, Measurements(), meas.t)
+
+
+def test_step_leaves_pinocchios_numbers_in_the_robot_and_the_qp(robot: Robot) -> None:
+    """The compiled sense function writes what Robot.update computes, where the QP reads it."""
+    ctrl = Interpreter(parse(PROGRAM), robot, CompileOptions(jit="off"))
+    reference = Robot.bundled()
+    rng = np.random.default_rng(9)
+    for _ in range(5):
+        q = rng.uniform(robot.q_min, robot.q_max)
+        dq = rng.uniform(-robot.dq_max, robot.dq_max)
+        ctrl.step(q, dq, Measurements(), 0.0)
+        reference.update(q, dq)
+        p, s = ctrl.p, ctrl.tc.slices
+        for name, arr in (("M", reference.M), ("h", reference.h)):
+            np.testing.assert_allclose(getattr(robot, name), arr, atol=1e-9)
+            np.testing.assert_allclose(p[s[name]], arr.reshape(-1), atol=1e-9)
+        for row, _ in ctrl._frames:
+            for name in ("pos", "rot", "jac", "dJdq"):
+                want = getattr(reference, name)[row]
+                np.testing.assert_allclose(getattr(robot, name)[row], want, atol=1e-9)
+                block = p[s[f"frame_{name}"]].reshape(getattr(reference, name).shape)
+                np.testing.assert_allclose(block[row], want, atol=1e-9, err_msg=name)
+        i = ctrl.i_tcp
+        np.testing.assert_allclose(ctrl.dx, reference.jac[i] @ dq, atol=1e-9)
+        np.testing.assert_allclose(ctrl.x[:3], reference.pos[i], atol=1e-12)
