@@ -196,7 +196,7 @@ def bench_cmd(
 
     from reactive_dsl.bench import run_bench
 
-    with stderr.status("benchmarking (about a minute)..."):
+    with stderr.status("benchmarking (seconds; the first run also compiles, ~30 s)..."):
         r = run_bench(quick=quick)
     t = Table(title=f"rtask bench ({r['cpu']}, Python {r['python']})", title_justify="left")
     t.add_column("measure", style="bold")
