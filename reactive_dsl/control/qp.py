@@ -3,7 +3,8 @@
 The compiler hands over CasADi SX expressions of one flat parameter vector ``p``; this module
 turns them into a handful of :class:`casadi.Function` objects **once** and re-solves them every
 control cycle through the zero-copy ``Function.buffer()`` path (see PITFALLS: numpy-argument
-calls cost ~90 µs, the buffer path costs about what the C code costs):
+calls cost ~90 µs, the buffer path costs about what the C code costs), compiled to machine
+code together when a C compiler is present (:mod:`reactive_dsl.control.jit`):
 
 * a *data* Function ``p -> (H, g, A, lb, ub, lbu, ubu)`` whose output arrays **are** the input
   arrays of the stage-1 conic Function (no copy in between);
