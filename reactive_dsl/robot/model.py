@@ -1,4 +1,4 @@
-"""The controller's robot model: Pinocchio kinematics and dynamics, refreshed once per cycle."""
+"""The controller's robot model: Pinocchio kinematics and dynamics at a joint state."""
 
 from __future__ import annotations
 
@@ -19,8 +19,9 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 class Robot:
     """A torque-controlled arm with named frames ``tcp``, ``elbow`` and (optionally) ``camera``.
 
-    Build it with :meth:`bundled` or :meth:`from_file`. Each control cycle, :meth:`update` fills
-    preallocated arrays (rows indexed by :meth:`frame_index`):
+    Build it with :meth:`bundled` or :meth:`from_file`. :meth:`update` fills preallocated arrays
+    (rows indexed by :meth:`frame_index`); the interpreter's loop writes the same quantities
+    into them each cycle from its compiled copy of this model (``robot/symbolic.py``):
 
     - ``pos`` ``(nf, 3)`` frame origins in the world frame, m;
     - ``rot`` ``(nf, 3, 3)`` world-from-frame rotations (the camera's in OpenCV convention);
