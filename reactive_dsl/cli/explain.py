@@ -1,7 +1,6 @@
 """``rtask explain``: the compiled problem as tables, and why the arm did what it did at a cycle.
 
-Registered on :data:`reactive_dsl.cli.app` when :mod:`reactive_dsl.cli` is imported. Text and
-JSON come from the same dicts (:mod:`reactive_dsl.report.explain`).
+Text and JSON come from the same dicts (:mod:`reactive_dsl.report.explain`).
 """
 
 from __future__ import annotations
@@ -16,18 +15,21 @@ from rich import box
 from rich.table import Table
 from rich.text import Text
 
-from reactive_dsl.cli import (
+from reactive_dsl.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_OK,
+    CameraOpt,
+    ElbowOpt,
     OutputFormat,
-    app,
+    RobotOpt,
+    TcpOpt,
     check_source,
+    choose,
     print_diagnostics,
     read_source,
     stderr,
     stdout,
 )
-from reactive_dsl.cli_robot import CameraOpt, ElbowOpt, RobotOpt, TcpOpt, choose
 from reactive_dsl.errors import ReactiveDSLError
 
 
@@ -195,7 +197,6 @@ def print_cycle(info: dict[str, Any]) -> None:
         stdout.print(Text("no constraint was at a bound: the arm followed the plan"))
 
 
-@app.command("explain")
 def explain_cmd(
     file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
     fmt: Annotated[

@@ -1,0 +1,200 @@
+"""What every ``rtask`` command shares: exit codes, consoles, reading and printing programs,
+and the ``--robot`` options.
+
+Exit codes (DESIGN.md): 0 ok; 1 the task ran and failed, lint found errors, or ``fmt --check``
+found a file to reformat; 2 bad input (syntax, type, usage, unreadable file).
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import sys
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn
+from rich.text import Text
+
+from reactive_dsl.language import Diagnostic, Program, Span, check
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+#: Name shown for a program read from standard input.
+STDIN_NAME = "<stdin>"
+
+stdout = Console(highlight=False, soft_wrap=True)
+stderr = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+class OutputFormat(StrEnum):
+    """How diagnostics are printed."""
+
+    text = "text"
+    json = "json"
+
+
+FilesArg = Annotated[list[str], typer.Argument(help="Program files; `-` reads standard input.")]
+FormatOpt = Annotated[
+    OutputFormat, typer.Option("--format", "-f", help="Diagnostics as text or JSON.")
+]
+
+
+@dataclass
+class Source:
+    """A program text read from a file or stdin, or the diagnostic saying why it could not be."""
+
+    name: str
+    text: str = ""
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+    @property
+    def readable(self) -> bool:
+        """True when ``text`` holds the decoded program."""
+        return not self.diagnostics
+
+
+def read_source(file: str) -> Source:
+    """Read ``file`` (``-`` for stdin) as UTF-8; unreadable or undecodable input -> E112/E111."""
+    name = STDIN_NAME if file == "-" else file
+    try:
+        if file != "-":
+            data = Path(file).read_bytes()
+        elif sys.stdin is None:  # started with standard input closed
+            raise OSError(errno.EBADF, "standard input is closed")
+        else:
+            data = sys.stdin.buffer.read()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        return Source(
+            name,
+            "",
+            [Diagnostic.make("E112", f"cannot read `{file}`: {reason}", Span.at_offset("", 0))],
+        )
+    return decode_source(name, data)
+
+
+def decode_source(name: str, data: bytes) -> Source:
+    """Decode program bytes as UTF-8 (a byte-order mark is dropped); invalid UTF-8 -> E111."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        prefix = data[: exc.start].decode("utf-8", errors="replace")
+        text = prefix + "\n"
+        return Source(
+            name,
+            text,
+            [
+                Diagnostic.make(
+                    "E111",
+                    f"byte 0x{data[exc.start]:02x} at offset {exc.start} is not valid UTF-8",
+                    Span.at_offset(text, len(prefix), len(prefix) + 1),
+                    "save the file as UTF-8 text",
+                )
+            ],
+        )
+    return Source(name, text.removeprefix("\ufeff"))
+
+
+def print_diagnostics(results: list[tuple[Source, list[Diagnostic]]], fmt: OutputFormat) -> None:
+    """Print every file's diagnostics as text (with source excerpts) or as one JSON object."""
+    if fmt is OutputFormat.json:
+        # Exactly the contract's keys (DESIGN.md): tools parse this; the file order is the
+        # order of the arguments.
+        items = [d.to_dict() for _, diagnostics in results for d in diagnostics]
+        sys.stdout.write(json.dumps({"diagnostics": items}, indent=2) + "\n")
+        return
+    errors = warnings = 0
+    for src, diagnostics in results:
+        for d in diagnostics:
+            errors += d.is_error
+            warnings += not d.is_error
+            header, _, rest = d.render(src.text, src.name).partition("\n")
+            style = "bold red" if d.is_error else "bold yellow"
+            stdout.print(Text(header, style=style))
+            if rest:
+                stdout.print(Text(rest))
+        if not diagnostics:
+            stdout.print(Text(f"{src.name}: ok", style="green"))
+    if errors or warnings:
+        stdout.print(Text(f"{errors} error(s), {warnings} warning(s)"))
+
+
+def check_source(src: Source) -> tuple[Program | None, list[Diagnostic]]:
+    """What ``rtask check`` computes for one source: the program, or why there is none."""
+    if not src.readable:
+        return None, src.diagnostics
+    return check(src.text, src.name)
+
+
+RobotOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--robot",
+        help="A user's MJCF (arm or scene) or URDF; frames from --tcp/--elbow/--camera or "
+        "<stem>.robot.toml beside it (default: the bundled arm and scene).",
+    ),
+]
+TcpOpt = Annotated[str | None, typer.Option("--tcp", help="TCP frame of --robot.")]
+ElbowOpt = Annotated[str | None, typer.Option("--elbow", help="Elbow frame of --robot.")]
+CameraOpt = Annotated[
+    str | None, typer.Option("--camera", help="Eye-in-hand camera of --robot (site/body/camera).")
+]
+
+
+def choose(robot: Path | None, tcp: str | None, elbow: str | None, camera: str | None):
+    """:func:`reactive_dsl.robot.choice.choose_robot`, raising RobotModelError on bad input."""
+    from reactive_dsl.robot.choice import choose_robot
+
+    if robot is None and (tcp or elbow or camera):
+        from reactive_dsl.errors import RobotModelError
+
+        raise RobotModelError("--tcp/--elbow/--camera name frames of a --robot file")
+    return choose_robot(robot, tcp, elbow, camera)
+
+
+def facts_of(choice):
+    """Lint facts for the chosen robot (cached for the bundled one)."""
+    from reactive_dsl.robot.facts import facts_for, scene_facts
+
+    if choice.bundled:
+        return scene_facts()
+    return facts_for(choice.robot, choice.scene)
+
+
+def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    """Print ``error: message`` on stderr and return the exit to raise."""
+    stderr.print(Text(f"error: {message}", style="bold red"))
+    return typer.Exit(code)
+
+
+class Perception(StrEnum):
+    """Where the target's position comes from."""
+
+    camera = "camera"
+    truth = "truth"
+
+
+def write_report_files(program, cfg, result, out: Path, video: bool) -> None:
+    """Figures and the replay video, after the run (they never touch the controller's timing)."""
+    from reactive_dsl.report import write_report
+
+    columns = (TextColumn("[bold]writing {task.description}"), BarColumn())
+    with Progress(*columns, console=stderr, transient=True) as bar:
+        task = bar.add_task("plots", total=None)
+
+        def progress(what: str, done: float, total: float | None) -> None:
+            bar.update(task, description=what, completed=done, total=total)
+
+        files = write_report(program, cfg, result, out, video=video, progress=progress)
+    stdout.print(Text(f"wrote {len(files.plots)} figures to {out / 'plots'}"))
+    if files.video is not None:
+        stdout.print(Text(f"wrote {files.video.path} ({files.video.frames} frames)"))
+    elif files.video_error is not None:
+        stderr.print(Text(f"video: not rendered: {files.video_error}", style="yellow"))

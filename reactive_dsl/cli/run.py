@@ -1,0 +1,160 @@
+"""``rtask run``: run a program in the simulator, print the outcome, write ``--out``.
+
+Uses the embedding API (:class:`~reactive_dsl.runtime.interpreter.Interpreter`) exactly as a
+user's own loop would (see ``examples/embed_loop.py``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+from rich.text import Text
+
+from reactive_dsl.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    CameraOpt,
+    ElbowOpt,
+    OutputFormat,
+    Perception,
+    RobotOpt,
+    TcpOpt,
+    check_source,
+    choose,
+    print_diagnostics,
+    read_source,
+    stderr,
+    stdout,
+    write_report_files,
+)
+from reactive_dsl.errors import ReactiveDSLError
+
+
+def _fmt_stats(s) -> str:
+    return f"mean {s.mean:.0f} / p50 {s.p50:.0f} / p99 {s.p99:.0f} / max {s.max:.0f}"
+
+
+def outcome_table(summary) -> Table:
+    """The outcome of one run as a two-column rich table."""
+    t = Table(title="rtask run", show_header=False, title_justify="left")
+    t.add_column("key", style="bold")
+    t.add_column("value")
+    style = "green" if summary.success else "red"
+    t.add_row("outcome", Text(f"{summary.outcome} ({summary.message})", style=style))
+    t.add_row("success", Text(str(summary.success).lower(), style=style))
+    t.add_row("robust", str(summary.robust).lower())
+    t.add_row("cycles / sim time", f"{summary.cycles} / {summary.sim_time_s:.2f} s")
+    t.add_row("final position error", f"{summary.final_position_error_m * 1000:.1f} mm")
+    wm = summary.wall_min_margin_m
+    t.add_row("wall min margin", "-" if wm is None else f"{wm * 1000:.1f} mm")
+    vm = summary.visibility_min_margin_px
+    t.add_row("visibility min margin", "-" if vm is None else f"{vm:.1f} px")
+    t.add_row("frames target outside", str(summary.frames_target_outside))
+    t.add_row("QP infeasible cycles", str(summary.qp_infeasible_cycles))
+    t.add_row(
+        "joint / torque violations",
+        f"{summary.joint_limit_violations} / {summary.torque_limit_violations}",
+    )
+    t.add_row("max push", f"{summary.max_push_N:.1f} N")
+    t.add_row("cycle time (µs)", _fmt_stats(summary.cycle_us))
+    t.add_row("QP time (µs)", _fmt_stats(summary.qp_us))
+    for r in summary.relaxed:
+        where = f"{r.line}:{r.column}" if r.line is not None else "built-in"
+        t.add_row(
+            "relaxed", f"`{r.name}` at {where}, {r.cycles} cycles, max slack {r.max_slack:.3g}"
+        )
+    return t
+
+
+def run_cmd(
+    file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Write summary.json, trace.npz, plots/ and run.mp4 here."),
+    ] = None,
+    scenario: Annotated[
+        str, typer.Option("--scenario", help="Built-in `nominal` or `push`, or a TOML file.")
+    ] = "nominal",
+    no_robust: Annotated[
+        bool, typer.Option("--no-robust", help="Turn robust bounds off (for comparison).")
+    ] = False,
+    perception: Annotated[
+        Perception,
+        typer.Option("--perception", help="`camera` (rendered + OpenCV) or `truth` (+ noise)."),
+    ] = Perception.camera,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
+    duration: Annotated[
+        float | None, typer.Option("--duration", help="Simulated seconds (default: timeout + 2).")
+    ] = None,
+    backend: Annotated[str, typer.Option("--backend", help="QP backend (CasADi conic).")] = "daqp",
+    robot: RobotOpt = None,
+    tcp: TcpOpt = None,
+    elbow: ElbowOpt = None,
+    camera: CameraOpt = None,
+    no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
+) -> None:
+    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
+    from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+
+    src = read_source(file)
+    program, diagnostics = check_source(src)
+    if program is None:
+        print_diagnostics([(src, diagnostics)], OutputFormat.text)
+        raise typer.Exit(EXIT_BAD_INPUT)
+    try:
+        choice = choose(robot, tcp, elbow, camera)
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    if choice.scene is None:
+        stderr.print(
+            Text(
+                f"error: {choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and "
+                "explain take a URDF; a real arm runs it through the embedding API)",
+                style="bold red",
+            )
+        )
+        raise typer.Exit(EXIT_BAD_INPUT)
+    if duration is not None and not duration > 0:
+        stderr.print(Text("error: --duration must be positive", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT)
+    cfg = RunConfig(
+        scenario=scenario,
+        robust=False if no_robust else None,
+        backend=backend,
+        seed=seed,
+        duration=duration,
+        perception=perception.value,
+        scene=None if choice.bundled else str(choice.scene),
+        eye_camera=choice.frames["camera"] or "camera",
+    )
+    try:
+        with Progress(
+            TextColumn("[bold]running"),
+            BarColumn(),
+            TextColumn("{task.fields[t]:.2f} s simulated"),
+            TimeElapsedColumn(),
+            console=stderr,
+            transient=True,
+        ) as bar:
+            task = bar.add_task("run", total=None, t=0.0)
+
+            def progress(t: float, total: float) -> None:
+                bar.update(task, completed=t, total=total, t=t)
+
+            result = run_program(program, cfg, robot=choice.robot, progress=progress)
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    summary = result.summary
+    stdout.print(outcome_table(summary))
+    if out is not None:
+        write_outputs(result, out)
+        stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
+        write_report_files(program, cfg, result, out, video=not no_video)
+    raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)
