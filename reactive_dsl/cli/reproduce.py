@@ -48,6 +48,15 @@ def reproduce_cmd(
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render videos.")] = False,
+    errors: Annotated[
+        str | None,
+        typer.Option(
+            "--errors", help="The world's errors: `none`, `within`, `beyond` or a TOML file."
+        ),
+    ] = None,
+    error_scale: Annotated[
+        float, typer.Option("--error-scale", help="Every error magnitude times this.")
+    ] = 1.0,
 ) -> None:
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 
@@ -55,6 +64,7 @@ def reproduce_cmd(
     """
     from reactive_dsl.language import check
     from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+    from reactive_dsl.sim.errors import check_errors_option
 
     if file is None:
         program, diagnostics = check(CASE_STUDY_PROGRAM, "case_study.task")
@@ -69,12 +79,17 @@ def reproduce_cmd(
     if duration is not None and not duration > 0:
         stderr.print(Text("error: --duration must be positive", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT)
+    try:
+        check_errors_option(errors, error_scale)
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT) from None
     runs = {}
     try:
         for label, robust in (("robust", True), ("nominal", False)):
             cfg = RunConfig(
                 scenario=scenario, robust=robust, seed=seed, duration=duration,
-                perception=perception.value,
+                perception=perception.value, errors=errors, error_scale=error_scale,
             )  # fmt: skip
             with stderr.status(f"running {src_name} ({label}, scenario {scenario})..."):
                 result = run_program(program, cfg)

@@ -60,6 +60,26 @@ def outcome_table(summary) -> Table:
         "joint / torque violations",
         f"{summary.joint_limit_violations} / {summary.torque_limit_violations}",
     )
+    t.add_row("torque saturated cycles", str(summary.torque_saturated_cycles))
+    if summary.target_left_image:
+        t.add_row("target left the image", Text("yes", style="red"))
+    if summary.wall_crossed or summary.wall_relaxed_cycles:
+        t.add_row(
+            "wall",
+            Text(
+                f"crossed by > 1 mm: {'yes' if summary.wall_crossed else 'no'}; "
+                f"relaxed in {summary.wall_relaxed_cycles} cycles",
+                style="red",
+            ),
+        )
+    if summary.errors:
+        e = summary.errors
+        t.add_row(
+            "world errors",
+            f"{e['source']} x{e['scale']:g}: encoder ±{e['encoder_bias_rad'] * 1e3:g} mrad, "
+            f"pixel ±{e['pixel_bias_px']:g} px, masses ±{e['mass_scale'] * 100:g} %, "
+            f"friction ±{e['friction_scale'] * 100:g} %, payload {e['payload_kg']:g} kg",
+        )
     t.add_row("max push", f"{summary.max_push_N:.1f} N")
     t.add_row("cycle time (µs)", _fmt_stats(summary.cycle_us))
     t.add_row("QP time (µs)", _fmt_stats(summary.qp_us))
@@ -97,9 +117,21 @@ def run_cmd(
     elbow: ElbowOpt = None,
     camera: CameraOpt = None,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
+    errors: Annotated[
+        str | None,
+        typer.Option(
+            "--errors",
+            help="The world's errors: `none`, `within`, `beyond` or a TOML file "
+            "(default: the scenario's [errors], none in the built-ins).",
+        ),
+    ] = None,
+    error_scale: Annotated[
+        float, typer.Option("--error-scale", help="Every error magnitude times this.")
+    ] = 1.0,
 ) -> None:
     """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
     from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+    from reactive_dsl.sim.errors import check_errors_option
 
     src = read_source(file)
     program, diagnostics = check_source(src)
@@ -123,6 +155,11 @@ def run_cmd(
     if duration is not None and not duration > 0:
         stderr.print(Text("error: --duration must be positive", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT)
+    try:
+        check_errors_option(errors, error_scale)
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        raise typer.Exit(EXIT_BAD_INPUT) from None
     cfg = RunConfig(
         scenario=scenario,
         robust=False if no_robust else None,
@@ -132,6 +169,8 @@ def run_cmd(
         perception=perception.value,
         scene=None if choice.bundled else str(choice.scene),
         eye_camera=choice.frames["camera"] or "camera",
+        errors=errors,
+        error_scale=error_scale,
     )
     try:
         with Progress(

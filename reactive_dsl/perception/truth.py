@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,6 +38,9 @@ class TruthSource:
             the apparent radius accordingly).
         dropout: Probability that a frame in which the object is visible has no detection.
         seed: Seed of the noise generator (``numpy.random.default_rng``).
+        frame_timing: Optional callable ``(latency_s) -> (dropped, latency_s, stamp_error_s)``
+            asked once per captured frame (a world's camera errors: dropped frames, latency
+            jitter, an error on the capture time stamped on the frame).
     """
 
     def __init__(
@@ -49,6 +53,7 @@ class TruthSource:
         depth_noise_m: float = 0.0,
         dropout: float = 0.0,
         seed: int | None = 0,
+        frame_timing: Callable[[float], tuple[bool, float, float]] | None = None,
     ) -> None:
         if rate_hz <= 0.0 or latency_s < 0.0:
             raise PerceptionError(f"bad camera timing: rate {rate_hz} Hz, latency {latency_s} s")
@@ -64,6 +69,8 @@ class TruthSource:
         self.rng = np.random.default_rng(seed)
         self._next_capture: float | None = None
         self._pending: deque[Frame] = deque()
+        self._due: deque[float] = deque()
+        self.frame_timing = frame_timing
 
     def detect(
         self, p_world: ArrayLike, cam_pos: ArrayLike, cam_rot: ArrayLike
@@ -137,12 +144,22 @@ class TruthSource:
         if self._next_capture is None:
             self._next_capture = t
         if t >= self._next_capture - _EPS_T:
-            det = self.detect(p_world, cam_pos, cam_rot)
-            pos = np.array(cam_pos, dtype=np.float64).reshape(3)
-            rot = np.array(cam_rot, dtype=np.float64).reshape(3, 3)
-            self._pending.append(Frame(t, det, pos, rot))
+            dropped, latency, stamp_err = False, self.latency_s, 0.0
+            if self.frame_timing is not None:
+                dropped, latency, stamp_err = self.frame_timing(self.latency_s)
+            if not dropped:
+                det = self.detect(p_world, cam_pos, cam_rot)
+                pos = np.array(cam_pos, dtype=np.float64).reshape(3)
+                rot = np.array(cam_rot, dtype=np.float64).reshape(3, 3)
+                due = t + latency
+                i = len(self._due)  # keep delivery order (jitter may reorder frames)
+                while i > 0 and self._due[i - 1] > due:
+                    i -= 1
+                self._pending.insert(i, Frame(t + stamp_err, det, pos, rot))
+                self._due.insert(i, due)
             while self._next_capture <= t + _EPS_T:
                 self._next_capture += self.period_s
-        if self._pending and t >= self._pending[0].t_capture + self.latency_s - _EPS_T:
+        if self._pending and t >= self._due[0] - _EPS_T:
+            self._due.popleft()
             return self._pending.popleft()
         return None

@@ -35,6 +35,8 @@ class PerceptionLoop:
         radius = sim.object_radius(target)
         self.estimator = TargetEstimator(self.camera, radius)
         self.mode = mode
+        #: The world's detector and camera-timing errors (``sim.errors``), or None.
+        self.errors = getattr(sim, "errors", None)
         if mode == "truth":
             self.source = TruthSource(
                 self.camera,
@@ -42,9 +44,17 @@ class PerceptionLoop:
                 latency_s=cfg.camera_latency_s,
                 pixel_noise_px=cfg.truth_noise_px,
                 seed=cfg.seed,
+                frame_timing=None if self.errors is None else self.errors.frame_timing,
             )
         else:
             self.detector = ColorBlobDetector(self.camera)
+
+    def _corrupt(self, t: float, det: Any) -> Any:
+        """The detection with the world's pixel bias, drift and noise (if any)."""
+        if det is None or self.errors is None:
+            return det
+        u, v = self.errors.corrupt_pixel(t, det.u, det.v)
+        return det._replace(u=u, v=v)
 
     def update(self, t: float, m: Measurements) -> None:
         """Advance to time ``t`` and write the target estimate into ``m``."""
@@ -53,11 +63,12 @@ class PerceptionLoop:
             cam_pos, cam_rot = sim.camera_pose()
             frame = self.source.step(t, sim.body_position(self.target), cam_pos, cam_rot)
             if frame is not None:
-                self.estimator.add_frame(*frame)
+                det = self._corrupt(frame.t_capture, frame.detection)
+                self.estimator.add_frame(frame.t_capture, det, frame.cam_pos, frame.cam_rot)
         else:
             cf = sim.camera_frame()
             if cf is not None:
-                det = self.detector.detect(cf.image)
+                det = self._corrupt(cf.t_capture, self.detector.detect(cf.image))
                 self.estimator.add_frame(cf.t_capture, det, cf.cam_pos, cf.cam_rot)
         est = self.estimator.estimate(t)
         m.target_position = est.position

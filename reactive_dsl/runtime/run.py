@@ -25,6 +25,8 @@ from reactive_dsl.runtime.trace import PHASES, Trace
 SETTLE_AFTER_DONE_S = 0.5  # keep simulating briefly after the outcome, to see the arm stop
 STATUS_CODE = {"optimal": 0, "relaxed": 1, "fallback": 2}
 VIOLATION_TOL = 1e-6
+TORQUE_TOL = 1e-6  # N m over tau_max before a demanded torque counts as a violation
+WALL_CROSS_TOL_M = 1e-3  # a wall crossed by more than this fails the run
 ACTIVE_TOL = 1e-6  # a row is active when A u is this close (relative) to a bound
 
 
@@ -45,6 +47,11 @@ class RunConfig:
     scene: str | None = None  # MJCF scene to simulate (default: the bundled one)
     eye_camera: str = "camera"  # the scene's eye-in-hand camera
     placements: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    #: The world's errors: a preset (``none``, ``within``, ``beyond``) or a TOML file; None
+    #: takes the scenario's ``[errors]`` table (none in the built-ins).
+    errors: str | None = None
+    #: Every error magnitude times this (1 = as given).
+    error_scale: float = 1.0
 
 
 @dataclass
@@ -87,10 +94,14 @@ def run_program(
     from reactive_dsl.robot import Robot
     from reactive_dsl.runtime.perception_loop import PerceptionLoop
     from reactive_dsl.sim import Sim, load_scenario
+    from reactive_dsl.sim.errors import load_errors
 
     cfg = config or RunConfig()
     robot = robot or Robot.bundled()
     scenario = load_scenario(cfg.scenario)
+    spec = load_errors(cfg.errors) if cfg.errors is not None else scenario.errors
+    if spec is not None and cfg.error_scale != 1.0:
+        spec = spec.scaled(cfg.error_scale)
     if sim is None:
         extra = {} if cfg.scene is None else {"scene": cfg.scene}
         sim = Sim(
@@ -101,6 +112,7 @@ def run_program(
             camera=cfg.perception == "camera",
             camera_latency_s=cfg.camera_latency_s,
             placements=cfg.placements,
+            errors=spec,
         )
     opts = CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
     interp = Interpreter(program, robot, opts)
@@ -187,6 +199,8 @@ def run_program(
         if progress is not None and k % 50 == 0:
             progress(t, duration)
         meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+        cols["torque_excess"][k] = getattr(sim, "torque_excess", -np.inf)
+        cols["torque_saturated"][k] = getattr(sim, "torque_saturated", False)
     wall_time = time.perf_counter() - wall_time
     status = interp.status
     if not status.done:
@@ -214,7 +228,6 @@ def summarise(
     robot = interp.robot
     tc = interp.tc
     q = trace["q"]
-    tau = trace["tau"]
     joint_viol = int(
         np.count_nonzero(
             np.any(
@@ -225,7 +238,10 @@ def summarise(
             )
         )
     )
-    torque_viol = int(np.count_nonzero(np.any(np.abs(tau) > robot.tau_max + 1e-6, axis=1)))
+    # the servo law's demand (feed-forward plus PD terms, before the actuator's clip): the
+    # measured torque is already clipped and can never exceed the limit
+    torque_viol = int(np.count_nonzero(trace["torque_excess"] > TORQUE_TOL))
+    torque_sat = int(np.count_nonzero(trace["torque_saturated"]))
     wm = trace["wall_margin"]
     wall_min = float(wm.min()) if wm.size else None
     # visibility is judged while `keep_visible` is in force (for `grasp`: until the pre-grasp
@@ -266,7 +282,10 @@ def summarise(
                     max_slack=float(per_cycle.max()),
                 )
             )
-    hard_ok = joint_viol == 0 and torque_viol == 0 and (wall_min is None or wall_min >= -1e-3)
+    wall_names = {w.name for w in tc.walls}
+    walls_relaxed = sum(r.cycles for r in relaxed if r.name in wall_names)
+    wall_crossed = wall_min is not None and wall_min < -WALL_CROSS_TOL_M
+    hard_ok = joint_viol == 0 and torque_viol == 0 and not wall_crossed and walls_relaxed == 0
     success = outcome in ("reached", "grasped") or (
         outcome == "timeout" and program.instruction.action == "track"
     )
@@ -285,6 +304,7 @@ def summarise(
         frames_target_outside=outside,
         joint_limit_violations=joint_viol,
         torque_limit_violations=torque_viol,
+        torque_saturated_cycles=torque_sat,
         max_push_N=float(sim.max_push_N),
         message=message,
         program=program.source.strip(),
@@ -294,7 +314,24 @@ def summarise(
         seed=cfg.seed,
         relaxed=relaxed,
         fallback_cycles=int(np.count_nonzero(status == 2)),
+        target_left_image=outside > 0,
+        wall_crossed=bool(wall_crossed),
+        wall_relaxed_cycles=int(walls_relaxed),
+        errors=errors_in_force(sim, cfg),
     )
+
+
+def errors_in_force(sim: Any, cfg: RunConfig) -> dict[str, Any]:
+    """The world's error magnitudes and constant draws for ``summary.json`` ({} = none)."""
+    model = getattr(sim, "errors", None)
+    if model is None:
+        return {}
+    return {
+        "source": cfg.errors if cfg.errors is not None else f"scenario {cfg.scenario}",
+        "scale": cfg.error_scale,
+        **model.in_force(),
+        **getattr(sim, "plant_factors", {}),
+    }
 
 
 def write_outputs(result: RunResult, out: Path) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from pydantic import BaseModel, ConfigDict
 
 #: The keys DESIGN.md fixes for ``summary.json`` (a contract other tools read: extend, never
@@ -65,3 +67,14 @@ class Summary(BaseModel):
     seed: int = 0
     relaxed: list[RelaxedRows] = []
     fallback_cycles: int = 0
+    #: Cycles in which a servo sat at its torque limit (the plant clipped the demand).
+    torque_saturated_cycles: int = 0
+    #: The target's true projection left the image while `keep_visible` was in force, whatever
+    #: the task's outcome (a short loss is bridged by the perception grace period).
+    target_left_image: bool = False
+    #: Some constrained body crossed its wall by more than 1 mm (the run is then no success).
+    wall_crossed: bool = False
+    #: Cycles in which the QP relaxed a wall row (the run is then no success).
+    wall_relaxed_cycles: int = 0
+    #: The world's errors in force (magnitudes and constant draws); {} for an exact world.
+    errors: dict[str, Any] = {}

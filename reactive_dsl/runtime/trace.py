@@ -49,6 +49,9 @@ class Trace:
             "active": np.zeros((c, n_rows), dtype=bool),
             "phase": np.zeros(c, dtype=np.int8),
             "gripper": np.zeros(c),
+            # what the plant did with the command of this cycle (from the simulator's servos)
+            "torque_excess": np.full(c, -np.inf),  # max |demanded| - tau_max, N m
+            "torque_saturated": np.zeros(c, dtype=bool),  # a servo was clipped
         }
 
     def __getitem__(self, name: str) -> np.ndarray:

@@ -10,7 +10,12 @@ A scenario file::
     force_N = [0, -40, 0]  # N, world frame, at full strength
     ramp_s = 0.2           # s, linear ramp up at the start and down at the end (default 0.1)
 
-Built-ins (``nominal``, ``push``) ship in ``reactive_dsl/sim/scenarios/``.
+    [errors]               # optional: the world's errors (reactive_dsl.sim.errors)
+    preset = "within"      # start from a preset (none, within, beyond) ...
+    payload_kg = 0.5       # ... and override single magnitudes
+    scale = 1.0            # every magnitude times this
+
+Built-ins (``nominal``, ``push``) ship in ``reactive_dsl/sim/scenarios/``; they have no errors.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from pydantic import (
 )
 
 from reactive_dsl.errors import ScenarioError
+from reactive_dsl.sim.errors import ErrorSpec, spec_from_table
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "scenarios"
 
@@ -94,6 +100,7 @@ class Scenario(BaseModel):
     name: str = ""
     description: str = ""
     push: tuple[Push, ...] = ()
+    errors: ErrorSpec | None = None
 
     # Where it was read from, for error messages about it (e.g. an unknown body in a scene).
     _source: str = PrivateAttr(default="<scenario>")
@@ -150,6 +157,16 @@ def parse_scenario(
         msg = str(e)[: m.start()].strip() if m else str(e)
         raise ScenarioError(f"{where}: invalid TOML: {msg}") from e
     data.setdefault("name", default_name)
+    if "errors" in data:
+        table = data["errors"]
+        line = next(
+            (i + 1 for i, ln in enumerate(text.splitlines()) if re.match(r"^\s*\[errors\]", ln)),
+            None,
+        )
+        where = f"{path}:{line}" if line else str(path)
+        if not isinstance(table, dict):
+            raise ScenarioError(f"{where}: 'errors' must be a table ([errors])")
+        data["errors"] = spec_from_table(table, f"{where}: [errors]")
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as e:

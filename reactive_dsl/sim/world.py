@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from reactive_dsl.errors import RenderError, RobotModelError, ScenarioError, TaskRuntimeError
 from reactive_dsl.robot.bundled import SCENE_PATH
+from reactive_dsl.sim.errors import ErrorModel, ErrorSpec
 from reactive_dsl.sim.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -205,6 +206,8 @@ class Sim:
             if the scene has one).
         placements: Start positions (world, m) of free bodies, e.g. ``{"orange": (0.45,
             0.25, 0.04)}``, applied by every :meth:`reset` instead of the keyframe's.
+        errors: The world's errors (:mod:`reactive_dsl.sim.errors`), drawn with ``seed``;
+            default: the scenario's ``[errors]`` table, none for a scenario without one.
 
     Raises:
         RobotModelError: The scene cannot be loaded or has no usable arm servos.
@@ -239,6 +242,7 @@ class Sim:
         kd: ArrayLike | None = None,
         placements: dict[str, ArrayLike] | None = None,
         eye_camera: str = EYE_CAMERA,
+        errors: ErrorSpec | None = None,
     ) -> None:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
@@ -297,6 +301,12 @@ class Sim:
                 raise ScenarioError(f"placement of `{name}` must be 3 finite numbers (m)")
             self._placements.append((int(m.jnt_qposadr[j]), xyz))
         self.max_push_N = float(self.scenario.max_push_N)
+        spec = errors if errors is not None else self.scenario.errors
+        self.errors: ErrorModel | None = None
+        self.plant_factors: dict[str, Any] = {}
+        if spec is not None and spec.any:
+            self.errors = ErrorModel(spec, seed, self.n)
+            self.plant_factors = self.errors.apply_plant(m, *self._arm_bodies(m))
 
         # Views into MjData (valid for the lifetime of ``data``) and preallocated buffers.
         self._ctrl_arm = d.ctrl[self._act_slice]
@@ -307,6 +317,12 @@ class Sim:
         self._inc = np.zeros(n)
         self._tmp = np.zeros(n)
         self._noise = np.zeros(n)
+        self._dem = np.zeros(n)
+        #: Largest ``|demanded| - tau_max`` of any arm servo during the last step, N m: the
+        #: servo law's torque (feed-forward plus PD terms) before the actuator clips it.
+        self.torque_excess = -math.inf
+        #: Some servo sat at its torque limit during the last step (the plant clipped it).
+        self.torque_saturated = False
         self._push_now = np.zeros(3)
         self._pushing = False
         self._k = 0
@@ -383,6 +399,20 @@ class Sim:
                 m.actuator_biasprm[arm, col] = -g
         self.kp = -m.actuator_biasprm[arm, 1].astype(float)
         self.kd = -m.actuator_biasprm[arm, 2].astype(float)
+
+    def _arm_bodies(self, m: Any) -> tuple[NDArray[np.int_], NDArray[np.int_], int]:
+        """Bodies of the arm (the subtree of its first joint's body), its dofs, its last link."""
+        joints = [int(m.actuator_trnid[a, 0]) for a in self._arm_act]
+        root = int(m.jnt_bodyid[joints[0]])
+        bodies = []
+        for b in range(m.nbody):
+            c = b
+            while c > 0 and c != root:
+                c = int(m.body_parentid[c])
+            if c == root:
+                bodies.append(b)
+        last = int(m.jnt_bodyid[joints[-1]])
+        return np.array(bodies), np.asarray(self._dofadr), last
 
     def _find_gripper(self, m: Any) -> None:
         mj = self._mj
@@ -501,6 +531,9 @@ class Sim:
         self._k = 0
         self._pushing = False
         self._rng = np.random.default_rng(self.seed)
+        if self.errors is not None:
+            self.errors.reset()
+        self.torque_excess, self.torque_saturated = -math.inf, False
         self._pending.clear()
         self._next_capture = 0.0
         self._object_rest_z = {
@@ -555,6 +588,8 @@ class Sim:
 
         pushes, xfrc = self._pushes, self._xfrc
         i0 = self._k * self.substeps
+        dem, kd, tau_max = self._dem, self.kd, self.tau_max
+        excess = -math.inf
         for i in range(self.substeps):
             t = (i0 + i) * self.physics_dt
             if pushes.active(t):
@@ -563,9 +598,21 @@ class Sim:
             elif self._pushing:
                 pushes.clear(xfrc)
                 self._pushing = False
+            # the servo law's demand before the actuator's clip: ctrl - Kp q - Kd dq
+            np.take(d.qpos, self._qadr, out=tmp)
+            tmp *= kp
+            np.subtract(ctrl, tmp, out=dem)
+            np.take(d.qvel, self._dofadr, out=tmp)
+            tmp *= kd
+            dem -= tmp
+            np.abs(dem, out=dem)
+            dem -= tau_max
+            excess = max(excess, float(dem.max()))
             mj.mj_step2(m, d)  # actuation, constraints, integration
             mj.mj_step1(m, d)  # kinematics and position/velocity sensors of the new state
             ctrl += inc
+        self.torque_excess = excess
+        self.torque_saturated = excess >= -1e-9 * float(tau_max.min())
         self._k += 1
         if d.time < self.t - 1e-6:  # MuJoCo resets the data when the accelerations blow up
             raise TaskRuntimeError(
@@ -602,6 +649,8 @@ class Sim:
             self._rng.standard_normal(out=self._noise)
             self._noise *= self.dq_noise_std
             meas.dq += self._noise
+        if self.errors is not None:
+            self.errors.corrupt_joints(meas.q, meas.dq)
 
     # ------------------------------------------------------------------ ground truth
     def site_position(self, name: str) -> FloatArray:
@@ -711,12 +760,21 @@ class Sim:
 
     def _capture(self) -> None:
         t = self.t
-        pos, rot = self.camera_pose()
-        img = self._render_eye()
-        due = t + self.camera_latency_s
-        # Deliver at the first control cycle at or after capture + latency.
-        t_avail = math.ceil((due - _EPS_T) / self.dt) * self.dt
-        self._pending.append(CameraFrame(t, t_avail, img, pos, rot.copy()))
+        latency, stamp_err = self.camera_latency_s, 0.0
+        dropped = False
+        if self.errors is not None:
+            dropped, latency, stamp_err = self.errors.frame_timing(latency)
+        if not dropped:
+            pos, rot = self.camera_pose()
+            img = self._render_eye()
+            due = t + latency
+            # Deliver at the first control cycle at or after capture + latency.
+            t_avail = math.ceil((due - _EPS_T) / self.dt) * self.dt
+            frame = CameraFrame(t + stamp_err, t_avail, img, pos, rot.copy())
+            i = len(self._pending)  # in delivery order (latency jitter may reorder frames)
+            while i > 0 and self._pending[i - 1].t_available > t_avail:
+                i -= 1
+            self._pending.insert(i, frame)
         while self._next_capture <= t + _EPS_T:
             self._next_capture += self._cam_period
         # Keep at most one delivered-but-unclaimed frame (the newest), like a camera driver.

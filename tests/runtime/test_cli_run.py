@@ -70,3 +70,23 @@ def test_bad_input_exits_2(tmp_path: Path) -> None:
     res = _run(prog, "--backend", "nope", "--perception", "truth")
     assert res.exit_code == 2 and "unknown QP backend" in res.output
     assert _run(prog, "--duration", "-1").exit_code == 2
+
+
+def test_errors_option_records_the_magnitudes(tmp_path: Path) -> None:
+    res = _run(str(ROOT / "programs" / "reach_point.task"), "--perception", "truth",
+               "--errors", "within", "--error-scale", "0.5", "--no-video",
+               "--out", str(tmp_path))  # fmt: skip
+    assert res.exit_code in (0, 1), res.output
+    e = json.loads((tmp_path / "summary.json").read_text())["errors"]
+    assert e["source"] == "within" and e["scale"] == 0.5
+    assert e["encoder_bias_rad"] == 0.5e-3 and e["payload_kg"] == 0.1
+    assert len(e["mass_factors"]) >= 7 and len(e["encoder_bias_drawn_rad"]) == 7
+
+
+def test_bad_errors_option_is_bad_input(tmp_path: Path) -> None:
+    res = _run(str(ROOT / "programs" / "reach_point.task"), "--errors", "wthin")
+    assert res.exit_code == 2 and "not a preset" in res.output
+    bad = tmp_path / "e.toml"
+    bad.write_text("[errors]\nmass_scale = 3\n")
+    res = _run(str(ROOT / "programs" / "reach_point.task"), "--errors", str(bad))
+    assert res.exit_code == 2 and "mass_scale" in res.output
