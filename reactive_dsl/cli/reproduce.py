@@ -57,6 +57,14 @@ def reproduce_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    episodes: Annotated[
+        int | None,
+        typer.Option(
+            "--episodes",
+            help="Run N randomized episodes (push size, direction, timing drawn from --seed; "
+            "the same draws robust and not) and write OUT/stats.json and OUT/stats.png.",
+        ),
+    ] = None,
 ) -> None:
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 
@@ -84,6 +92,18 @@ def reproduce_cmd(
     except ReactiveDSLError as e:
         stderr.print(Text(f"error: {e}", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT) from None
+    if episodes is not None:
+        if episodes < 1:
+            stderr.print(Text("error: --episodes must be at least 1", style="bold red"))
+            raise typer.Exit(EXIT_BAD_INPUT)
+        if out is None:
+            stderr.print(Text("error: --episodes needs --out DIR", style="bold red"))
+            raise typer.Exit(EXIT_BAD_INPUT)
+        cfg = RunConfig(
+            perception=perception.value, duration=duration, errors=errors,
+            error_scale=error_scale,
+        )  # fmt: skip
+        raise typer.Exit(_episodes(program, src_name, cfg, episodes, seed, out))
     runs = {}
     try:
         for label, robust in (("robust", True), ("nominal", False)):
@@ -106,6 +126,85 @@ def reproduce_cmd(
         r.wall_min_margin_m is None or r.wall_min_margin_m >= -0.001
     )
     raise typer.Exit(EXIT_OK if held else EXIT_FAILED)
+
+
+def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path) -> int:
+    """``--episodes``: the statistic over ``n`` randomized episodes; the exit code."""
+    import json
+
+    from reactive_dsl.report.stats_plot import plot_episode_stats
+    from reactive_dsl.runtime.episodes import aggregate, draw_episodes, run_episodes
+    from reactive_dsl.sim.errors import ErrorModel, load_errors
+
+    draws = draw_episodes(n, seed)
+    try:
+        with stderr.status(f"running {n} episodes of {src_name}, robust and not...") as st:
+
+            def progress(done: int, total: int) -> None:
+                st.update(f"running {src_name}: {done}/{total} episodes, robust and not...")
+
+            runs = run_episodes(program, draws, cfg, out / "episodes", progress=progress)
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        return EXIT_BAD_INPUT
+    spec = load_errors(cfg.errors) if cfg.errors is not None else None
+    if spec is not None:
+        spec = spec.scaled(cfg.error_scale)
+    magnitudes = {k: v for k, v in ErrorModel(spec, seed, 1).in_force().items()
+                  if k in spec.model_fields} if spec is not None else {}  # fmt: skip
+    stats = {
+        "program": program.source.strip(),
+        "seed": seed,
+        "perception": cfg.perception,
+        "errors": {"source": cfg.errors or "none", "scale": cfg.error_scale, **magnitudes},
+        "robust": aggregate(runs["robust"]),
+        "non_robust": aggregate(runs["non_robust"]),
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "stats.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
+    with (out / "episodes.jsonl").open("w") as f:
+        for label in ("robust", "non_robust"):
+            for r in runs[label]:
+                f.write(json.dumps({"controller": label, **r}, allow_nan=False) + "\n")
+    plot_episode_stats(stats, runs, out / "stats.png")
+    stdout.print(stats_table(stats))
+    stdout.print(Text(f"wrote {out / 'stats.json'}, {out / 'episodes.jsonl'}, {out / 'stats.png'}"))
+    r = stats["robust"]
+    return EXIT_OK if r["runs_target_outside"] == 0 and r["runs_wall_crossed"] == 0 else EXIT_FAILED
+
+
+def stats_table(stats: dict) -> Table:
+    """The ``--episodes`` statistic, robust against not."""
+    e = stats["errors"]
+    t = Table(
+        title=f"{stats['robust']['episodes']} episodes, errors `{e['source']}` x{e['scale']:g}",
+        title_justify="left",
+    )
+    t.add_column("", style="bold")
+    t.add_column("robust")
+    t.add_column("not robust")
+    r, n = stats["robust"], stats["non_robust"]
+
+    def rate(s: dict) -> str:
+        lo, hi = s["success_ci95"]
+        return f"{s['success_rate'] * 100:.1f} % [{lo * 100:.1f}, {hi * 100:.1f}]"
+
+    def mm(v: float | None) -> str:
+        return "-" if v is None else f"{v * 1000:.2f} mm"
+
+    rows = [("success (Wilson 95 %)", rate(r), rate(n))]
+    for key, label in (("runs_target_outside", "runs with the target outside"),
+                       ("cycles_target_outside", "cycles with the target outside"),
+                       ("runs_wall_crossed", "runs crossing a wall > 1 mm"),
+                       ("runs_wall_relaxed", "runs with a wall row relaxed"),
+                       ("runs_joint_violation", "runs beyond a joint limit"),
+                       ("runs_torque_saturated", "runs with a servo saturated"),
+                       ("qp_relaxed_cycles", "QP relaxed cycles")):  # fmt: skip
+        rows.append((label, str(r[key]), str(n[key])))
+    rows.append(("worst wall margin", mm(r["worst_wall_margin_m"]), mm(n["worst_wall_margin_m"])))
+    for row in rows:
+        t.add_row(*row)
+    return t
 
 
 def comparison_table(robust, nominal, scenario: str) -> Table:

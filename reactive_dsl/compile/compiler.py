@@ -25,6 +25,13 @@ ANGULAR_SPEED_RAD_S = 1.0
 ANGULAR_ACCEL_RAD_S2 = 3.0
 FEATURE_ACCEL_PX_S2 = 1500.0
 FRICTION_SPREAD = 0.3  # eq. (29): friction known to ±30 % under `robust`
+#: Eq. (23) under `robust`: the realised wall-distance acceleration fell short of the command
+#: by up to ~0.2 m/s² for whole braking manoeuvres under the `within` errors (the 0.1 s mean of
+#: the one-step velocity residual, runtime/residuals.py); without it a braking TCP crossed the
+#: wall by 1.7 mm.
+ROBUST_WALL_M_S2 = 0.3
+#: The same for image features, px/s² (FEATURE_ACCEL_PX_S2 is the braking the set counts on).
+ROBUST_FEATURE_PX_S2 = 300.0
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,11 @@ class RobustErrors:
     wall_m: float = 0.0
     wall_m_s: float = 0.0
     friction_spread: float = 0.0
+    #: Uncertain actuation ``Δp̈_max`` of eq. (23): how far the realised acceleration of a
+    #: wall distance (m/s²) or an image feature (px/s²) may fall short of the commanded one
+    #: for longer than a cycle; the invariant set then counts only on ``p̈_max − Δp̈_max``.
+    wall_m_s2: float = 0.0
+    feature_px_s2: float = 0.0
 
 
 @dataclass
@@ -107,6 +119,8 @@ def compile_program(
             wall_m=rb.wall_m if rb else defaults.ROBUST_WALL_M,
             wall_m_s=rb.wall_m_s if rb else defaults.ROBUST_WALL_M_S,
             friction_spread=FRICTION_SPREAD,
+            wall_m_s2=ROBUST_WALL_M_S2,
+            feature_px_s2=ROBUST_FEATURE_PX_S2,
         )
     else:
         errors = RobustErrors()

@@ -108,6 +108,9 @@ class RowBlock:
         ub: Upper bounds, SX of ``p``, shape (m, 1); may contain ``+inf``.
         hard: Hard rows are never relaxed (joint invariant bounds, torque limits).
         tag: Opaque payload (the DSL span), returned in reports.
+        priority: Weight of the block's ℓ1 penalty in the relaxed stage 1, relative to 1: a
+            block with a higher priority gives way only after the lower ones could not help
+            (a wall before a task bound).
     """
 
     name: str
@@ -116,6 +119,7 @@ class RowBlock:
     ub: ca.SX
     hard: bool = False
     tag: Any = None
+    priority: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -398,9 +402,12 @@ class TwoStageQP:
         self.blocks: tuple[RowLayout, ...] = tuple(layouts)
         self.m = m = row
         hard_mask = np.zeros(m, dtype=bool)
-        for lay in layouts:
+        priority = np.ones(m)
+        for lay, b in zip(layouts, spec.blocks, strict=True):
             hard_mask[lay.start : lay.stop] = lay.hard
+            priority[lay.start : lay.stop] = b.priority
         self._hard_mask = hard_mask
+        self._priority = priority
         self._soft_rows = np.flatnonzero(~hard_mask)
 
         A = ca.vertcat(*A_l) if m else ca.SX(0, n)
@@ -538,7 +545,8 @@ class TwoStageQP:
 
         Soft row ``i`` becomes ``lb_i ≤ (a_i u)/ν_i + s⁺_i − s⁻_i ≤ ub_i`` (bounds divided by
         ``ν_i = ‖a_i‖₂``, so slacks are comparable across rows), cost
-        ``½uᵀHu + gᵀu + ρ Σ(s⁺ + s⁻) + ½σ‖s‖²``. The ℓ1 penalty is exact (the relaxed
+        ``½uᵀHu + gᵀu + ρ Σ w_i (s⁺_i + s⁻_i) + ½σ‖s‖²`` with ``w_i`` the row's block
+        priority. The ℓ1 penalty is exact (the relaxed
         optimum violates a row only when the rows cannot all hold) when ρ exceeds the largest
         multiplier of the normalised rows; over the box that multiplier is bounded by the
         cost's gradient ``G = ‖g‖∞ + ‖H‖∞·‖u‖∞,box`` divided by the conditioning of the active
@@ -557,7 +565,8 @@ class TwoStageQP:
         sigma = self._slack_weight * ca.trace(H) / n
         Z = ca.SX(n, 2 * ns)
         Hr = ca.blockcat([[H, Z], [Z.T, sigma * ca.SX.eye(2 * ns)]])
-        gr = ca.vertcat(g, rho * ca.SX.ones(2 * ns, 1))
+        w = ca.DM(np.tile(self._priority[soft], 2))  # each block's priority on its slacks
+        gr = ca.vertcat(g, rho * w)
         I = ca.SX.eye(ns)
         # Rows keep their original order so the check reports them at the same index.
         Ar = ca.SX(self.m, n + 2 * ns)

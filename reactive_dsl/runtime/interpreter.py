@@ -192,9 +192,10 @@ class Interpreter:
         e = self.tc.errors
         s, p = self._s, self.p
         if "robust_wall" in s:
-            p[s["robust_wall"]] = (e.wall_m, e.wall_m_s, e.wall_m, e.wall_m_s)
+            p[s["robust_wall"]] = (e.wall_m, e.wall_m_s, e.wall_m, e.wall_m_s, e.wall_m_s2)
         if "robust_feature" in s:
-            p[s["robust_feature"]] = (e.feature_px, e.feature_px_s, e.feature_px, e.feature_px_s)
+            f = e.feature_px, e.feature_px_s
+            p[s["robust_feature"]] = (*f, *f, e.feature_px_s2)
         if "friction_spread" in s:
             p[s["friction_spread"]] = e.friction_spread
 

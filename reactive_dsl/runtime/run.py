@@ -191,6 +191,8 @@ def run_program(
         if kv_slice is not None:
             cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
         cols["push"][k] = sim.push_force()
+        if hasattr(sim, "joint_state"):
+            sim.joint_state(cols["q_true"][k], cols["dq_true"][k])
         trace.k += 1
         if cmd.status.done and done_at is None:
             done_at = t
@@ -248,7 +250,7 @@ def summarise(
     # pose; the last approach is blind by design)
     fm = trace["feature_margin"][trace["visibility_on"]]
     if tc.keep_visible is not None and has_object and fm.size:
-        finite = fm[~np.isnan(fm)]
+        finite = fm[np.isfinite(fm)]  # -inf: behind the camera, no projection (strict JSON)
         vis_min = float(finite.min()) if finite.size else None
         outside = int(np.count_nonzero(~(fm >= 0.0)))
     else:

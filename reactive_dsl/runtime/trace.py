@@ -50,6 +50,8 @@ class Trace:
             "phase": np.zeros(c, dtype=np.int8),
             "gripper": np.zeros(c),
             # what the plant did with the command of this cycle (from the simulator's servos)
+            "q_true": np.zeros((c, n)),  # the plant's joint state (no encoder errors)
+            "dq_true": np.zeros((c, n)),
             "torque_excess": np.full(c, -np.inf),  # max |demanded| - tau_max, N m
             "torque_saturated": np.zeros(c, dtype=bool),  # a servo was clipped
         }

@@ -657,6 +657,11 @@ class Sim:
         """World position of site ``name``, ``(3,)``, m (a copy)."""
         return self.data.site_xpos[self._id(self._mj.mjtObj.mjOBJ_SITE, name, "site")].copy()
 
+    def joint_state(self, q_out: FloatArray, dq_out: FloatArray) -> None:
+        """The arm's true joint positions and velocities (no encoder errors) into the arrays."""
+        np.take(self.data.qpos, self._qadr, out=q_out)
+        np.take(self.data.qvel, self._dofadr, out=dq_out)
+
     def body_position(self, name: str) -> FloatArray:
         """World position of body ``name``'s frame origin, ``(3,)``, m (a copy)."""
         return self.data.xpos[self._id(self._mj.mjtObj.mjOBJ_BODY, name, "body")].copy()

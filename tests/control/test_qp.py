@@ -241,3 +241,26 @@ def test_layout_and_data_shapes() -> None:
     d = qp.data()
     assert d["A"].shape == (N + NE, N) and d["H"].shape == (N, N)
     np.testing.assert_allclose(d["H"], d["H"].T)
+
+
+def test_priority_decides_which_conflicting_block_gives_way() -> None:
+    """Two single-row blocks that cannot both hold: the one with the lower priority yields."""
+    u = ca.SX.sym("u", 2)
+    p = ca.SX.sym("p", 1)
+    e = ca.SX([[1.0, 0.0]])
+
+    def solve(prio_a: float, prio_b: float) -> set[str]:
+        spec = QPSpec(
+            u=u, p=p, H=ca.SX.eye(2), g=ca.SX.zeros(2), lbu=-10 * ca.SX.ones(2),
+            ubu=10 * ca.SX.ones(2),
+            blocks=[RowBlock("a", e, ca.SX(1.0), ca.SX(ca.inf), priority=prio_a),
+                    RowBlock("b", e, ca.SX(-ca.inf), ca.SX(-1.0), priority=prio_b)],
+            H2=ca.SX.eye(2), g2=ca.SX.zeros(2), keep=ca.SX(0, 2), u_fallback=ca.SX.zeros(2),
+        )  # fmt: skip
+        qp = TwoStageQP(spec, backend="daqp", second_stage=False, jit="off")
+        res = qp.solve()
+        assert res.status == "relaxed"
+        return {b.name for b in res.relaxed}
+
+    assert solve(100.0, 1.0) == {"b"}
+    assert solve(1.0, 100.0) == {"a"}

@@ -84,9 +84,9 @@ def test_plant_is_perturbed_within_the_bounds_and_seeded() -> None:
     np.testing.assert_array_equal(a.model.body_mass, b.model.body_mass)
     assert not np.array_equal(a.model.body_mass, c.model.body_mass)
     # the servo still holds the (heavier) arm at reset
-    m = a.reset()
+    a.reset()
     for _ in range(50):
-        m = a.step(a.data.qpos[a._qadr], np.zeros(7), np.zeros(7), 0.0)
+        a.step(a.data.qpos[a._qadr], np.zeros(7), np.zeros(7), 0.0)
     assert np.all(np.abs(a.data.qvel[a._dofadr]) < 0.5)
 
 

@@ -25,6 +25,7 @@ from reactive_dsl.control import robust
 from reactive_dsl.control.qp import RowBlock
 
 MIN_DEPTH_M = 0.03  # the rows are meaningless for a target at or behind the lens
+VISIBILITY_PRIORITY = 10.0  # ℓ1 weight in the relaxed QP: after walls, before task bounds
 
 
 @dataclass(eq=False)
@@ -72,18 +73,18 @@ class KeepVisibleConstraint(Family):
     def blocks(self, ctx: CompileContext) -> list[RowBlock]:
         lay = ctx.layout
         valid = lay.add("target_valid", 1)  # 0 while the target is not perceived: rows off
-        err = lay.add("robust_feature", 4)  # δξ, δξ̇, v_ξ, v_ξ̇ (zeros when not robust)
+        err = lay.add("robust_feature", 5)  # δξ, δξ̇, v_ξ, v_ξ̇, Δξ̈ (23); zeros when not robust
         spec = ctx.robot.camera
         xi, dxi, drift, P = self.feature_expr(ctx)
         hi_px = ca.vertcat(spec.width - self.margin_px, spec.height - self.margin_px)
         lo_px = ca.SX([self.margin_px, self.margin_px])
-        args = (self.accel_max_px_s2, ctx.Ts, err[0], err[1], err[2], err[3])
+        args = (self.accel_max_px_s2, ctx.Ts, err[0], err[1], err[2], err[3], err[4])
         up = robust.robust_upper_accel(xi, dxi, hi_px, *args)
         lo = robust.robust_lower_accel(xi, dxi, lo_px, *args)
         on = valid > 0.5
         lb = ca.if_else(on, lo - drift, -ca.inf)
         ub = ca.if_else(on, up - drift, ca.inf)
-        return [RowBlock(self.name, P, lb, ub, False, self)]
+        return [RowBlock(self.name, P, lb, ub, False, self, VISIBILITY_PRIORITY)]
 
     def parameters(self) -> dict:
         return {"margin_px": self.margin_px, "feature_accel_px_s2": self.accel_max_px_s2}

@@ -3,7 +3,10 @@
 For a body position ``s (p_axis - value) >= 0`` (``s = +1`` for ``>=``, ``-1`` for ``<=``) the
 scalar ``p`` has ``p̈ = s (J̇q̇ + J u)_axis`` and is bounded with the invariant-set construction
 of section 5 (eqs. (17)–(24)); with ``robust`` the error box is ``(δp, δṗ)`` on the measurement
-and the same values as model error (case study: 1 mm, 1 mm/s).
+and the same values as model error (case study: 1 mm, 1 mm/s), and the uncertain actuation of
+eq. (23) is ``Δp̈ + v_ṗ/Ts`` (a velocity error that persists is an acceleration shortfall; the
+brute-force closed-loop test ``tests/control/test_robust_closed_loop.py`` shows a persistent
+shortfall the bound does not know about crossing the wall).
 """
 
 from __future__ import annotations
@@ -18,6 +21,9 @@ from reactive_dsl.control import robust
 from reactive_dsl.control.qp import RowBlock
 
 AXES = {"x": 0, "y": 1, "z": 2}
+#: ℓ1 weight of a wall row in the relaxed QP against 1 for task bounds and 10 for visibility:
+#: when the rows cannot all hold, the task's speed and acceleration give way first.
+WALL_PRIORITY = 100.0
 
 
 @dataclass(eq=False)
@@ -39,12 +45,17 @@ class WallConstraint(Family):
         return p, dp, drift, row
 
     def blocks(self, ctx: CompileContext) -> list[RowBlock]:
-        err = ctx.layout.add("robust_wall", 4)  # δp, δṗ, v_p, v_ṗ (zeros when not robust)
+        # δp, δṗ, v_p, v_ṗ, Δp̈ (eq. (23)); zeros when not robust
+        err = ctx.layout.add("robust_wall", 5)
         p, dp, drift, row = self.margin_expr(ctx)
+        # A velocity model error v_ṗ that persists (a push the observer lags behind, a heavier
+        # link: measured, the residual keeps its sign for whole braking manoeuvres) takes
+        # v_ṗ/Ts off the braking in every cycle to come: eq. (23) with Δp̈ + v_ṗ/Ts.
+        ddp_err = err[4] + err[3] / ctx.Ts
         lo = robust.robust_lower_accel(
-            p, dp, 0.0, self.accel_max, ctx.Ts, err[0], err[1], err[2], err[3]
+            p, dp, 0.0, self.accel_max, ctx.Ts, err[0], err[1], err[2], err[3], ddp_err
         )
-        return [RowBlock(self.name, row, lo - drift, ca.SX(ca.inf), False, self)]
+        return [RowBlock(self.name, row, lo - drift, ca.SX(ca.inf), False, self, WALL_PRIORITY)]
 
     def parameters(self) -> dict:
         op = ">=" if self.sign > 0 else "<="

@@ -1,0 +1,76 @@
+"""Every count of summary.json that judges a run can be non-zero: a case built to trigger each."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from reactive_dsl.language import check
+from reactive_dsl.runtime.run import RunConfig, run_program
+
+ROOT = Path(__file__).resolve().parents[2]
+CASE = (ROOT / "programs" / "case_study.task").read_text()
+
+
+def _program():
+    prog, diags = check(CASE, "case_study.task")
+    assert prog is not None, diags
+    return prog
+
+
+def _shove(tmp_path: Path, newton: float) -> str:
+    f = tmp_path / "shove.toml"
+    f.write_text(
+        f'name = "shove"\n[[push]]\nstart_s = 0.3\nduration_s = 0.6\nbody = "hand"\n'
+        f"force_N = [0.0, {-newton}, 0.0]\nramp_s = 0.1\n"
+    )
+    return str(f)
+
+
+@pytest.fixture(scope="module")
+def shoved(tmp_path_factory):
+    """A 4000 N shove towards the wall: far beyond what the servos and the wall can hold."""
+    sc = _shove(tmp_path_factory.mktemp("shove"), 4000.0)
+    return run_program(_program(), RunConfig(scenario=sc, perception="truth", duration=1.2))
+
+
+def test_demanded_torque_beyond_the_limit_is_counted(shoved) -> None:
+    s = shoved.summary
+    # the measured torque is clipped: it never exceeds tau_max, the demand does
+    assert (abs(shoved.trace["tau"]) <= shoved.interpreter.robot.tau_max + 1e-6).all()
+    assert s.torque_limit_violations > 0
+    assert s.torque_saturated_cycles > 0
+    assert not s.success
+
+
+def test_wall_crossed_and_relaxed_fail_the_run(shoved) -> None:
+    s = shoved.summary
+    assert s.wall_min_margin_m < -0.001 and s.wall_crossed
+    assert s.wall_relaxed_cycles > 0
+    assert any(r.name.startswith("wall") for r in s.relaxed)
+    assert not s.success
+
+
+def test_image_loss_is_reported(shoved) -> None:
+    s = shoved.summary
+    assert s.frames_target_outside > 0 and s.target_left_image
+    json.dumps(s.model_dump(), allow_nan=False)  # strict JSON even with the target behind
+
+
+def test_image_loss_is_reported_apart_from_a_reached_task() -> None:
+    # without robust bounds, a pixel bias within the design envelope lets the target leave the
+    # image under the case study's push; the grace period bridges it and the task is reached
+    cfg = RunConfig(scenario="push", robust=False, perception="truth", errors="within", seed=0)
+    s = run_program(_program(), cfg).summary
+    assert s.outcome == "reached"
+    assert s.frames_target_outside > 0 and s.target_left_image
+
+
+def test_an_exact_world_counts_nothing() -> None:
+    s = run_program(_program(), RunConfig(scenario="nominal", perception="truth")).summary
+    assert s.success
+    assert s.torque_limit_violations == s.torque_saturated_cycles == 0
+    assert not s.wall_crossed and s.wall_relaxed_cycles == 0 and not s.target_left_image
+    assert s.errors == {}
