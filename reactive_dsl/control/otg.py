@@ -82,6 +82,7 @@ class TaskOTG:
         self.message = "not planned yet"
         self._planned = False
         self.set_limits(v_max, a_max, j_max)
+        self._v_max0 = self.v_max.copy()  # the per-cycle fast path changes v_max
 
     def set_limits(
         self,
@@ -172,6 +173,19 @@ class TaskOTG:
         self.ddx_next[:] = 0.0
         self.status = OTG_ERROR
         self.message = why
+        self._planned = False
+
+    def reset(self) -> None:
+        """Forget the last plan (the next :meth:`update` plans from scratch) and go back to the
+        bounds and synchronisation given at construction."""
+        self._otg.reset()
+        self.set_limits(v_max=self._v_max0)
+        self.x_next[:] = 0.0
+        self.dx_next[:] = 0.0
+        self.ddx_next[:] = 0.0
+        self.set_synchronized(True)
+        self.status = OTG_ERROR
+        self.message = "not planned yet"
         self._planned = False
 
     def set_velocity_limits_unchecked(self, v_max: list[float]) -> None:

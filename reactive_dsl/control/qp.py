@@ -584,6 +584,15 @@ class TwoStageQP:
             self._d2.trigger()
             self._c2[0].trigger()
 
+    def reset(self) -> None:
+        """Back to the state after construction: :attr:`result` as new, solutions zeroed (the
+        compiled functions and solver objects are kept)."""
+        res = self.result
+        res.status, res.stage2, res.relaxed, res.fallback = OPTIMAL, STAGE2_SKIPPED, (), False
+        res.t_data_ns = res.t_stage1_ns = res.t_stage2_ns = 0
+        self._u[:] = 0.0
+        self._slack[:] = 0.0
+
     # -- per cycle ---------------------------------------------------------------------
 
     @staticmethod

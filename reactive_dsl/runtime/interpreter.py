@@ -186,6 +186,9 @@ class Interpreter:
             self._target_valid = self.p[tc.slices["target_valid"]]
         self._have_object = False
         self._gripper = 0.0
+        # what reset() restores: the target as written and the parameters as built
+        self._point_target0 = None if self._point_target is None else self._point_target.copy()
+        self._p0 = self.p.copy()
 
     # ------------------------------------------------------------------ set-up
     def _write_constants(self) -> None:
@@ -199,7 +202,9 @@ class Interpreter:
             p[s["friction_spread"]] = e.friction_spread
 
     def reset(self) -> None:
-        """Forget the run so far (start pose, phase, filters); the QP is kept."""
+        """Forget the run so far (start pose, phase, filters, target estimate, the QP's
+        parameters and last result); the compiled QP and functions are kept, so the next
+        :meth:`step` behaves as the first step of a new Interpreter would."""
         self._started = False
         self._stop_set = False
         self.status.phase, self.status.done, self.status.outcome = "start", False, None
@@ -207,6 +212,14 @@ class Interpreter:
         self.ddx[:] = 0.0
         self._have_object = False
         self._gripper = 0.0
+        if self._point_target is not None:
+            self._point_target[:] = self._point_target0
+        self.p[:] = self._p0
+        for a in (self.goal, self.goal_position, self._stop_at, self.timings):
+            a[:] = 0.0
+        self.last_result = None
+        self.tc.qp.reset()
+        self.otg.reset()
         self.cycle.reset()
 
     def _set_goal_orientation(self, R: np.ndarray) -> None:

@@ -85,25 +85,60 @@ def run_program(
         progress: called with the simulated time and the run's length now and then.
     """
     from reactive_dsl.robot import Robot
-    from reactive_dsl.runtime.perception_loop import PerceptionLoop
-    from reactive_dsl.sim import Sim, load_scenario
+    from reactive_dsl.sim import load_scenario
 
     cfg = config or RunConfig()
     robot = robot or Robot.bundled()
-    scenario = load_scenario(cfg.scenario)
     if sim is None:
-        extra = {} if cfg.scene is None else {"scene": cfg.scene}
-        sim = Sim(
-            **extra,
-            eye_camera=cfg.eye_camera,
-            scenario=scenario,
-            seed=cfg.seed,
-            camera=cfg.perception == "camera",
-            camera_latency_s=cfg.camera_latency_s,
-            placements=cfg.placements,
-        )
-    opts = CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
-    interp = Interpreter(program, robot, opts)
+        sim = make_sim(cfg, load_scenario(cfg.scenario))
+    interp = Interpreter(program, robot, compile_options(cfg))
+    return simulate(interp, sim, cfg, progress=progress)
+
+
+def compile_options(cfg: RunConfig) -> CompileOptions:
+    """The compile options a run's config implies."""
+    return CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
+
+
+def make_sim(cfg: RunConfig, scenario: Any) -> Any:
+    """The simulator a run's config asks for (the bundled scene unless ``cfg.scene``)."""
+    from reactive_dsl.sim import Sim
+
+    extra = {} if cfg.scene is None else {"scene": cfg.scene}
+    return Sim(
+        **extra,
+        eye_camera=cfg.eye_camera,
+        scenario=scenario,
+        seed=cfg.seed,
+        camera=cfg.perception == "camera",
+        camera_latency_s=cfg.camera_latency_s,
+        placements=cfg.placements,
+    )
+
+
+def simulate(
+    interp: Interpreter,
+    sim: Any,
+    cfg: RunConfig,
+    *,
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """The run loop: reset ``interp`` and ``sim``, step both until the outcome, summarise.
+
+    :func:`run_program` builds both for one run; the episode runner
+    (:mod:`reactive_dsl.runtime.episode`) keeps them and calls this once per episode.
+
+    Args:
+        interp: the controller (its compiled QP is kept; its run state is reset).
+        sim: the simulator, with the scenario and seed the run uses (reset to the start).
+        cfg: run options (``q0``, ``duration``, perception, and what the summary records).
+        progress: called with the simulated time and the run's length now and then.
+    """
+    from reactive_dsl.runtime.perception_loop import PerceptionLoop
+
+    program = interp.program
+    robot = interp.robot
+    interp.reset()
     tc = interp.tc
     target_name = interp.target_name
     if target_name == "object":

@@ -276,15 +276,7 @@ class Sim:
         self.designated_object = self._designated_object(m)
 
         bodies = self._names[mujoco.mjtObj.mjOBJ_BODY]
-        self.scenario = scenario if scenario is not None else Scenario(name="nominal")
-        for i, p in enumerate(self.scenario.push):
-            if p.body not in bodies or p.body == "world":
-                shown = ", ".join(b for b in bodies if b and b != "world")
-                raise ScenarioError(
-                    f"{self.scenario.where('push', i, 'body')}: field 'push[{i}].body': "
-                    f"the scene has no body '{p.body}' (bodies: {shown})"
-                )
-        self._pushes = _Pushes(self.scenario, bodies)
+        self.set_scenario(scenario)
         self._placements: list[tuple[int, FloatArray]] = []
         for name, pos in (placements or {}).items():
             xyz = np.asarray(pos, dtype=float)
@@ -296,7 +288,6 @@ class Sim:
             if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
                 raise ScenarioError(f"placement of `{name}` must be 3 finite numbers (m)")
             self._placements.append((int(m.jnt_qposadr[j]), xyz))
-        self.max_push_N = float(self.scenario.max_push_N)
 
         # Views into MjData (valid for the lifetime of ``data``) and preallocated buffers.
         self._ctrl_arm = d.ctrl[self._act_slice]
@@ -335,6 +326,27 @@ class Sim:
                 raise RenderError(f"{scene}: the scene has no <camera name='{eye_camera}'>")
             self._renderer = self._make_eye_renderer()
         self.reset()
+
+    def set_scenario(self, scenario: Scenario | None) -> None:
+        """Use ``scenario``'s pushes from the next :meth:`reset` on (None: no push).
+
+        Raises:
+            ScenarioError: A push names a body the scene does not have.
+        """
+        bodies = self._names[self._mj.mjtObj.mjOBJ_BODY]
+        scenario = scenario if scenario is not None else Scenario(name="nominal")
+        for i, p in enumerate(scenario.push):
+            if p.body not in bodies or p.body == "world":
+                shown = ", ".join(b for b in bodies if b and b != "world")
+                raise ScenarioError(
+                    f"{scenario.where('push', i, 'body')}: field 'push[{i}].body': "
+                    f"the scene has no body '{p.body}' (bodies: {shown})"
+                )
+        if hasattr(self, "_pushes"):
+            self._pushes.clear(self._xfrc)
+        self.scenario = scenario
+        self._pushes = _Pushes(scenario, bodies)
+        self.max_push_N = float(scenario.max_push_N)
 
     # ------------------------------------------------------------------ model discovery
     def _find_arm(self, m: Any, kp: ArrayLike | None, kd: ArrayLike | None) -> None:
