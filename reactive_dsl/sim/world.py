@@ -165,11 +165,8 @@ class Sim:
         self.designated_object = self._designated_object(m)
 
         bodies = self._names[mujoco.mjtObj.mjOBJ_BODY]
-        self.scenario = scenario if scenario is not None else Scenario(name="nominal")
-        check_push_bodies(self.scenario, bodies)
-        self._pushes = Pushes(self.scenario, bodies)
+        self.set_scenario(scenario)
         self._placements = free_body_placements(mujoco, m, bodies, placements)
-        self.max_push_N = float(self.scenario.max_push_N)
 
         self._xfrc = d.xfrc_applied
         self._push_now = np.zeros(3)
@@ -206,6 +203,21 @@ class Sim:
                 raise RenderError(f"{scene}: the scene has no <camera name='{eye_camera}'>")
             self._eye.open()
         self.reset()
+
+    def set_scenario(self, scenario: Scenario | None) -> None:
+        """Use ``scenario``'s pushes from the next :meth:`reset` on (None: no push).
+
+        Raises:
+            ScenarioError: A push names a body the scene does not have.
+        """
+        bodies = self._names[self._mj.mjtObj.mjOBJ_BODY]
+        scenario = scenario if scenario is not None else Scenario(name="nominal")
+        check_push_bodies(scenario, bodies)
+        if hasattr(self, "_pushes"):
+            self._pushes.clear(self._xfrc)
+        self.scenario = scenario
+        self._pushes = Pushes(scenario, bodies)
+        self.max_push_N = float(scenario.max_push_N)
 
     # ------------------------------------------------------------------ model discovery
     def _designated_object(self, m: Any) -> str | None:
