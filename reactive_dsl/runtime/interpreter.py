@@ -35,6 +35,17 @@ BLIND_PHASES = ("approach", "close", "lift")
 # velocity 1 % off the plan puts the state beyond the jerk-limited braking curve each cycle.
 OTG_ACCEL_SHARE = 0.9
 OTG_JERK_PER_ACCEL = 100.0
+#: Weight λ of the joint-velocity damping the hold after the outcome adds to cost (10)
+#: (``TaskTracking``'s ``hold_damping``). Holding the stop point alone near a stretched,
+#: limit-bound pose kept the arm moving: with a joint pinned at its limit, stage 1 made the
+#: braking plan's small TCP accelerations out of accelerations of up to 15 rad/s² in the other
+#: joints, and stage 2 cannot remove them (it keeps ``J u = J u⁰``): 0.20 rad/s residual 0.1 s
+#: after the outcome. Damped, the poorly conditioned directions brake instead: 0.002 rad/s
+#: with λ = 0.001, 0.01 or 1 alike (TCP drift from the stop point ≤ 0.2 mm).
+#: It acts only while the TCP is within the program's tolerance of the stop point and no push
+#: is felt: damping a compliant arm's return from a push stalled it 83 mm short (the
+#: admittance's anti-windup follows the damped velocity).
+HOLD_DAMPING = 0.01
 
 _perf = time.perf_counter_ns
 
@@ -186,6 +197,7 @@ class Interpreter:
             self._target_valid = self.p[tc.slices["target_valid"]]
         self._have_object = False
         self._gripper = 0.0
+        self._hold = self.p[tc.slices["hold_damping"]] if "hold_damping" in tc.slices else None
 
     # ------------------------------------------------------------------ set-up
     def _write_constants(self) -> None:
@@ -207,6 +219,8 @@ class Interpreter:
         self.ddx[:] = 0.0
         self._have_object = False
         self._gripper = 0.0
+        if self._hold is not None:
+            self._hold[0] = 0.0
         self.cycle.reset()
 
     def _set_goal_orientation(self, R: np.ndarray) -> None:
@@ -414,6 +428,9 @@ class Interpreter:
                 self.R_goal[:] = r.rot[i]
                 self.x[3:] = 0.0  # the rotation relative to the new goal orientation
             goal[:3] = self._stop_at
+            if self._hold is not None:
+                still = math.dist(pos, self._stop_at) <= self.tc.tolerance and not self._pushed()
+                self._hold[0] = HOLD_DAMPING if still else 0.0
         # Ruckig from the measured state and the acceleration last commanded
         self._scale_speed()
         t_plan = _perf()

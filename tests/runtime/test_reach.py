@@ -58,13 +58,18 @@ def test_target_beyond_a_joint_limit_stops_smoothly_and_names_the_joint(robot: R
     assert "joint `joint2`" in s.message, s.message
     _hard_limits_hold(robot, res)
     tr = res.trace
-    # it brakes to (nearly) rest after the outcome, and the joint at its limit does not bounce
-    # off it. (Near this stretched, limit-bound pose a residual null-space jitter of up to
-    # ~0.2 rad/s remains: a known weakness, docs/control.md.)
+    # it brakes to rest after the outcome, and the joint at its limit does not bounce off it.
+    # Measured (mujoco 4.1, pin 4.1, numpy 2.4): 0.0021 rad/s from 0.1 s after the outcome,
+    # 0.0003 rad/s at the end; the bounds are ~10x that. Without the hold's joint damping
+    # (Interpreter.HOLD_DAMPING) it was 0.2036 rad/s: stage 1 made the braking plan out of
+    # null-space-heavy accelerations around the pinned joint, which stage 2 must keep.
     done = np.flatnonzero(tr["phase"] == tr["phase"].max())
     settled = done[0] + 25  # 0.1 s after the outcome
-    assert np.abs(tr["dq"][settled:]).max() < 0.2
-    assert np.abs(tr["dq"][-1]).max() < 0.1
+    assert np.abs(tr["dq"][settled:]).max() < 0.02
+    assert np.abs(tr["dq"][-1]).max() < 0.005
+    # ... where the outcome was decided (measured drift 0.12 mm)
+    drift = np.linalg.norm(tr["tcp_true"][done[0] :] - tr["tcp_true"][done[0]], axis=1)
+    assert drift.max() < 0.002, f"drifted {drift.max() * 1000:.2f} mm from the stop point"
     j = robot.joint_names.index("joint2")
     t_hit = np.flatnonzero(tr["q"][:, j] < robot.q_min[j] + 0.005)[0]
     bounce = tr["q"][t_hit:, j].max() - robot.q_min[j]

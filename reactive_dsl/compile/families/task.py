@@ -18,6 +18,8 @@ from reactive_dsl.compile.families.base import Family
 from reactive_dsl.control.qp import RowBlock
 
 TASK_DIM = 6
+#: Cycles over which the hold after the outcome brakes a joint velocity (see TaskTracking).
+HOLD_BRAKE_CYCLES = 10.0
 
 
 def _task_accel(ctx: CompileContext, frame: str) -> tuple[ca.SX, ca.SX]:
@@ -32,6 +34,12 @@ class TaskTracking(Family):
 
     ``c = ½ eᵀQ_p e + ½ ėᵀQ_v ė`` with ``e = x_{k+1} - x^ref_{k+1}``, ``ė`` likewise; scaled by
     ``1/Ts²`` (same minimiser, better conditioned).
+
+    After the outcome the runtime sets the parameter ``hold_damping`` = λ > 0 (0 before),
+    which adds ``λ (½ n_b uᵀWu + uᵀW q̇/Ts)``, ``W = diag(q̇_max⁻²)``: a damped least-squares
+    hold that brakes every joint over ``n_b`` = :data:`HOLD_BRAKE_CYCLES` cycles where the
+    task Jacobian is poorly conditioned (a stretched, limit-bound pose), while the stop point
+    still dominates where it is not.
     """
 
     frame: str = "tcp"
@@ -51,6 +59,11 @@ class TaskTracking(Family):
         qp, qv = self.weight_position, self.weight_velocity
         H = J.T @ ((0.25 * Ts**2 * qp + qv) * J)
         g = J.T @ (0.5 * qp * e0 + qv * de0 / Ts)
+        # after the outcome: λ ½‖q̇_{k+1}‖²_W braked over n_b cycles, as stage 2's (12)
+        hold = lay.add("hold_damping", 1)
+        w = 1.0 / np.asarray(ctx.robot.dq_max, dtype=float) ** 2
+        H = H + hold * ca.SX(np.diag(HOLD_BRAKE_CYCLES * w))
+        g = g + hold * (ca.SX(w) * ctx.dq / Ts)
         return H, g
 
     def keep(self, ctx: CompileContext) -> ca.SX:
