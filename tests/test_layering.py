@@ -27,6 +27,7 @@ ALLOWED: dict[str, set[str]] = {
                        ("compile", "control", "language", "perception", "robot", "sim")},
     "report": BASE | {f"reactive_dsl.{p}" for p in
                       ("compile", "control", "language", "robot", "runtime", "sim")},
+    "lsp": BASE | {f"reactive_dsl.{p}" for p in ("language", "lint", "robot")},
 }  # fmt: skip
 #: Third-party packages a layer must not touch.
 FORBIDDEN_THIRD_PARTY = {"perception": {"mujoco"}, "control": {"mujoco", "pinocchio"}}

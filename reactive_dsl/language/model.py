@@ -114,14 +114,14 @@ class Robust(_Node):
 
 
 class Speed(_Node):
-    """Bound on the TCP's Cartesian speed along the trajectory (eq. 2), m/s."""
+    """Bound on the TCP's Cartesian speed along the trajectory (eqs. 6, 8g), m/s."""
 
     kind: Literal["speed"] = "speed"
     max_m_s: _Positive
 
 
 class Accel(_Node):
-    """Bound on the TCP's Cartesian acceleration along the trajectory (eq. 2), m/s²."""
+    """Bound on the TCP's Cartesian acceleration along the trajectory (eqs. 6, 8h), m/s²."""
 
     kind: Literal["accel"] = "accel"
     max_m_s2: _Positive

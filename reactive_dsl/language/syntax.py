@@ -116,14 +116,16 @@ def describe_token(tok: Token) -> str:
     return f"`{tok.value}`"
 
 
-def _tokens_before(text: str, pos: int) -> list[Token]:
+def tokens_before(text: str, pos: int) -> list[Token]:
+    """The tokens that end at or before ``pos`` (empty when the text there does not lex)."""
     try:
         return [t for t in parser().lex(text[:pos]) if (t.end_pos or 0) <= pos]
     except UnexpectedInput:
         return []
 
 
-def _accepts(text: str, pos: int) -> set[str]:
+def accepts(text: str, pos: int) -> set[str]:
+    """Terminal names the grammar accepts after ``text[:pos]`` (empty if that is already wrong)."""
     try:
         ip = parser().parse_interactive(text[:pos])
         ip.exhaust_lexer()
@@ -152,17 +154,17 @@ def translate(text: str, exc: UnexpectedInput) -> Diagnostic:
 def _unexpected_character(text: str, exc: UnexpectedCharacters) -> Diagnostic:
     pos = exc.pos_in_stream
     ch = text[pos] if pos < len(text) else ""
-    accepts = _accepts(text, pos)
-    tokens = _tokens_before(text, pos)
+    accepted = accepts(text, pos)
+    tokens = tokens_before(text, pos)
     prev = tokens[-1] if tokens else None
-    expected = describe_expected(accepts, prev) if accepts else None
+    expected = describe_expected(accepted, prev) if accepted else None
     message = f"unexpected character {_char_name(ch)}"
     if expected:
         message += f"; expected {expected}"
     hint = None
-    if ch in "<>=!" and accepts & {"GE", "LE"}:
+    if ch in "<>=!" and accepted & {"GE", "LE"}:
         hint = "a wall is a closed half-space: write `>=` or `<=`, e.g. `wall y >= 0.2`"
-    elif ch in "<>=" and "LE" not in accepts and "NUMBER" in accepts:
+    elif ch in "<>=" and "LE" not in accepted and "NUMBER" in accepted:
         hint = "bounds are written `speed <= 0.3 m/s` or simply `speed 0.3 m/s`"
     elif ch in "²³":
         hint = "write powers with `^`, e.g. `m/s^2`"
@@ -181,7 +183,7 @@ def _unexpected_token(text: str, exc: UnexpectedToken) -> Diagnostic:
     tok = exc.token
     expected = set(exc.expected or ())
     start = tok.start_pos or 0
-    tokens = _tokens_before(text, start) if tok.type != "$END" else _tokens_before(text, len(text))
+    tokens = tokens_before(text, start) if tok.type != "$END" else tokens_before(text, len(text))
     prev = tokens[-1] if tokens else None
     before = tokens[-2] if len(tokens) > 1 else None
 
