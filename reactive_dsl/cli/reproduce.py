@@ -57,6 +57,10 @@ def reproduce_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", help="Ray workers for --episodes (default: every core)."),
+    ] = None,
     episodes: Annotated[
         int | None,
         typer.Option(
@@ -103,7 +107,7 @@ def reproduce_cmd(
             perception=perception.value, duration=duration, errors=errors,
             error_scale=error_scale,
         )  # fmt: skip
-        raise typer.Exit(_episodes(program, src_name, cfg, episodes, seed, out))
+        raise typer.Exit(_episodes(program, src_name, cfg, episodes, seed, out, workers))
     runs = {}
     try:
         for label, robust in (("robust", True), ("nominal", False)):
@@ -128,7 +132,7 @@ def reproduce_cmd(
     raise typer.Exit(EXIT_OK if held else EXIT_FAILED)
 
 
-def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path) -> int:
+def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path, workers) -> int:
     """``--episodes``: the statistic over ``n`` randomized episodes; the exit code."""
     import json
 
@@ -143,15 +147,18 @@ def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path) -> int:
             def progress(done: int, total: int) -> None:
                 st.update(f"running {src_name}: {done}/{total} episodes, robust and not...")
 
-            runs = run_episodes(program, draws, cfg, out / "episodes", progress=progress)
+            options = {"errors": cfg.errors, "error_scale": cfg.error_scale}
+            runs = run_episodes(program.source, src_name, draws, cfg.perception, cfg.duration,
+                                options, workers=workers, progress=progress)  # fmt: skip
     except ReactiveDSLError as e:
         stderr.print(Text(f"error: {e}", style="bold red"))
         return EXIT_BAD_INPUT
     spec = load_errors(cfg.errors) if cfg.errors is not None else None
     if spec is not None:
         spec = spec.scaled(cfg.error_scale)
+    fields = type(spec).model_fields if spec is not None else {}
     magnitudes = {k: v for k, v in ErrorModel(spec, seed, 1).in_force().items()
-                  if k in spec.model_fields} if spec is not None else {}  # fmt: skip
+                  if k in fields} if spec is not None else {}  # fmt: skip
     stats = {
         "program": program.source.strip(),
         "seed": seed,
@@ -162,6 +169,9 @@ def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path) -> int:
     }
     out.mkdir(parents=True, exist_ok=True)
     (out / "stats.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
+    (out / "episodes").mkdir(exist_ok=True)
+    for d in draws:  # each episode's push, to rerun one alone with `rtask run --scenario`
+        (out / "episodes" / f"episode-{d.index:04d}.toml").write_text(d.scenario_toml("hand"))
     with (out / "episodes.jsonl").open("w") as f:
         for label in ("robust", "non_robust"):
             for r in runs[label]:

@@ -9,9 +9,8 @@ runs that lost the target, crossed a wall, left a joint range, saturated a servo
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -85,25 +84,25 @@ def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def record(draw: EpisodeDraw, summary: Any) -> dict[str, Any]:
-    """The numbers of one run that the statistic needs (JSON-ready)."""
-    wm = summary.wall_min_margin_m
+def record(draw: EpisodeDraw, summary: dict[str, Any]) -> dict[str, Any]:
+    """The numbers of one run (a ``summary.json`` dict) that the statistic needs."""
+    wm = summary["wall_min_margin_m"]
     return {
         "episode": draw.index,
         "seed": draw.seed,
         "push": asdict(draw),
-        "success": bool(summary.success),
-        "outcome": summary.outcome,
-        "frames_target_outside": int(summary.frames_target_outside),
-        "visibility_min_margin_px": summary.visibility_min_margin_px,
+        "success": bool(summary["success"]),
+        "outcome": summary["outcome"],
+        "frames_target_outside": int(summary["frames_target_outside"]),
+        "visibility_min_margin_px": summary["visibility_min_margin_px"],
         "wall_min_margin_m": wm,
         "wall_crossed": bool(wm is not None and wm < -WALL_CROSS_M),
-        "wall_relaxed_cycles": int(summary.wall_relaxed_cycles),
-        "joint_limit_violations": int(summary.joint_limit_violations),
-        "torque_limit_violations": int(summary.torque_limit_violations),
-        "torque_saturated_cycles": int(summary.torque_saturated_cycles),
-        "qp_relaxed_cycles": int(summary.qp_infeasible_cycles),
-        "max_push_N": float(summary.max_push_N),
+        "wall_relaxed_cycles": int(summary["wall_relaxed_cycles"]),
+        "joint_limit_violations": int(summary["joint_limit_violations"]),
+        "torque_limit_violations": int(summary["torque_limit_violations"]),
+        "torque_saturated_cycles": int(summary["torque_saturated_cycles"]),
+        "qp_relaxed_cycles": int(summary["qp_infeasible_cycles"]),
+        "max_push_N": float(summary["max_push_N"]),
     }
 
 
@@ -131,38 +130,77 @@ def aggregate(records: list[dict[str, Any]]) -> dict[str, Any]:
     }  # fmt: skip
 
 
-def run_episodes(
-    program: Any,
-    draws: Iterable[EpisodeDraw],
-    base: Any,
-    scenario_dir: Path,
+def episode_configs(
+    program_text: str,
+    program_name: str,
+    draws: list[EpisodeDraw],
+    perception: str,
+    duration: float | None,
+    options: dict[str, Any],
     body: str = "hand",
+) -> list[Any]:
+    """One :class:`~reactive_dsl.runtime.episode.EpisodeConfig` per draw and controller
+    (robust first), the push inline, ``options`` (e.g. ``errors``) forwarded to RunConfig."""
+    from reactive_dsl.runtime.episode import EpisodeConfig
+
+    out = []
+    for d in draws:
+        fx, fy, fz = d.force_N
+        scenario = {
+            "name": f"episode-{d.index}",
+            "push": [{"start_s": d.start_s, "duration_s": d.duration_s, "body": body,
+                      "force_N": [fx, fy, fz], "ramp_s": d.ramp_s}],
+        }  # fmt: skip
+        for robust in (True, False):
+            out.append(
+                EpisodeConfig(
+                    program=program_text,
+                    program_name=program_name,
+                    scenario=scenario,
+                    seed=d.seed,
+                    robust=robust,
+                    perception=perception,
+                    duration=duration,
+                    options=options,
+                )
+            )
+    return out
+
+
+def run_episodes(
+    program_text: str,
+    program_name: str,
+    draws: list[EpisodeDraw],
+    perception: str,
+    duration: float | None,
+    options: dict[str, Any],
+    *,
+    workers: int | None = None,
+    use_ray: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
-    """Run every draw robust and not (same draw, same seed) and return their records.
+    """Run every draw robust and not (same draw, same seed) through the shared episode runner
+    (:func:`~reactive_dsl.runtime.episode.run_many`, on Ray) and return their records.
 
-    Args:
-        program: The typed program.
-        draws: The episodes.
-        base: A :class:`~reactive_dsl.runtime.run.RunConfig` whose other fields every run
-            keeps (perception, errors, error_scale, duration...).
-        scenario_dir: Each episode's scenario TOML is written here (to rerun one alone).
-        body: The body the pushes act on.
-        progress: Called with (done, total) after each episode.
+    Raises:
+        ReactiveDSLError: An episode could not run (its message names the episode).
     """
-    from dataclasses import replace
+    from reactive_dsl.errors import ReactiveDSLError
+    from reactive_dsl.runtime.episode import run_many
 
-    from reactive_dsl.runtime.run import run_program
+    configs = episode_configs(program_text, program_name, draws, perception, duration, options)
+    done = [0]
 
-    draws = list(draws)
-    scenario_dir.mkdir(parents=True, exist_ok=True)
-    out: dict[str, list[dict[str, Any]]] = {"robust": [], "non_robust": []}
-    for i, d in enumerate(draws):
-        path = scenario_dir / f"episode-{d.index:04d}.toml"
-        path.write_text(d.scenario_toml(body))
-        for label, robust in (("robust", True), ("non_robust", False)):
-            cfg = replace(base, scenario=str(path), robust=robust, seed=d.seed)
-            out[label].append(record(d, run_program(program, cfg).summary))
+    def on_result(_: Any) -> None:
+        done[0] += 1
         if progress is not None:
-            progress(i + 1, len(draws))
+            progress(done[0], len(configs))
+
+    results = run_many(configs, workers=workers, use_ray=use_ray, on_result=on_result)
+    out: dict[str, list[dict[str, Any]]] = {"robust": [], "non_robust": []}
+    for i, res in enumerate(results):
+        d = draws[i // 2]
+        if not res.ok or res.summary is None:
+            raise ReactiveDSLError(f"episode {d.index} (seed {d.seed}): {res.error}")
+        out["robust" if i % 2 == 0 else "non_robust"].append(record(d, res.summary))
     return out

@@ -172,6 +172,22 @@ def check_errors_option(errors: str | None, scale: float) -> None:
     spec.scaled(scale)
 
 
+_PLANT_FIELDS = ("body_mass", "body_inertia", "dof_damping", "dof_frictionloss", "dof_armature")
+
+
+def arm_bodies(model: Any, joints: list[int]) -> np.ndarray:
+    """Body ids of the arm: the subtree of its first joint's body (links, hand, fingers)."""
+    root = int(model.jnt_bodyid[joints[0]])
+    out = []
+    for b in range(model.nbody):
+        c = b
+        while c > 0 and c != root:
+            c = int(model.body_parentid[c])
+        if c == root:
+            out.append(b)
+    return np.array(out)
+
+
 class FrameTiming(NamedTuple):
     """What the error model does to one camera frame (unpacks as a tuple)."""
 
@@ -212,6 +228,17 @@ class ErrorModel:
         self._rng_frame = np.random.default_rng([self.seed, 14, 3])
 
     # ------------------------------------------------------------------ plant
+    @staticmethod
+    def plant_parameters(model: Any) -> dict[str, np.ndarray]:
+        """Copies of the parameters :meth:`apply_plant` changes (to restore them)."""
+        return {k: getattr(model, k).copy() for k in _PLANT_FIELDS}
+
+    @staticmethod
+    def restore_plant(model: Any, saved: dict[str, np.ndarray]) -> None:
+        """Put back what :meth:`plant_parameters` saved."""
+        for k, v in saved.items():
+            getattr(model, k)[:] = v
+
     def factors(self, kind: int, count: int, half_width: float) -> np.ndarray:
         """Per-item factors ``1 + half_width U(-1, 1)`` of parameter family ``kind``."""
         u = self._unit[kind * 64 : kind * 64 + count]

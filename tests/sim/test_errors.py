@@ -14,6 +14,7 @@ from reactive_dsl.sim.errors import (
     WITHIN,
     ErrorModel,
     ErrorSpec,
+    arm_bodies,
     load_errors,
     spec_from_table,
 )
@@ -70,7 +71,8 @@ def test_error_file(tmp_path: Path) -> None:
 def test_plant_is_perturbed_within_the_bounds_and_seeded() -> None:
     ref = Sim()
     a, b, c = Sim(errors=WITHIN, seed=5), Sim(errors=WITHIN, seed=5), Sim(errors=WITHIN, seed=6)
-    bodies, dofs, last = a._arm_bodies(a.model)
+    bodies = arm_bodies(a.model, a._servos.joints)
+    dofs, last = a._dofadr, int(a.model.jnt_bodyid[a._servos.joints[-1]])
     m0, m1 = ref.model.body_mass[bodies], a.model.body_mass[bodies]
     ratio = m1 / np.where(m0 > 0, m0, 1.0)
     without_payload = ratio.copy()
