@@ -57,6 +57,10 @@ def reproduce_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    calibration: Annotated[
+        Path | None,
+        typer.Option("--calibration", help="A `rtask calibrate` file: its boxes for `robust`."),
+    ] = None,
     workers: Annotated[
         int | None,
         typer.Option("--workers", help="Ray workers for --episodes (default: every core)."),
@@ -105,7 +109,7 @@ def reproduce_cmd(
             raise typer.Exit(EXIT_BAD_INPUT)
         cfg = RunConfig(
             perception=perception.value, duration=duration, errors=errors,
-            error_scale=error_scale,
+            error_scale=error_scale, calibration=None if calibration is None else str(calibration),
         )  # fmt: skip
         raise typer.Exit(_episodes(program, src_name, cfg, episodes, seed, out, workers))
     runs = {}
@@ -147,7 +151,8 @@ def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path, workers
             def progress(done: int, total: int) -> None:
                 st.update(f"running {src_name}: {done}/{total} episodes, robust and not...")
 
-            options = {"errors": cfg.errors, "error_scale": cfg.error_scale}
+            options = {"errors": cfg.errors, "error_scale": cfg.error_scale,
+                       "calibration": cfg.calibration}  # fmt: skip
             runs = run_episodes(program.source, src_name, draws, cfg.perception, cfg.duration,
                                 options, workers=workers, progress=progress)  # fmt: skip
     except ReactiveDSLError as e:
@@ -164,6 +169,8 @@ def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path, workers
         "seed": seed,
         "perception": cfg.perception,
         "errors": {"source": cfg.errors or "none", "scale": cfg.error_scale, **magnitudes},
+        "calibration": cfg.calibration,
+        "robust_boxes": robust_boxes(program, cfg),
         "robust": aggregate(runs["robust"]),
         "non_robust": aggregate(runs["non_robust"]),
     }
@@ -181,6 +188,20 @@ def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path, workers
     stdout.print(Text(f"wrote {out / 'stats.json'}, {out / 'episodes.jsonl'}, {out / 'stats.png'}"))
     r = stats["robust"]
     return EXIT_OK if r["runs_target_outside"] == 0 and r["runs_wall_crossed"] == 0 else EXIT_FAILED
+
+
+def robust_boxes(program, cfg) -> dict:
+    """The error boxes the robust controller was compiled with (section 5), for the record."""
+    from dataclasses import asdict
+
+    from reactive_dsl.compile import compile_program
+    from reactive_dsl.robot import Robot
+    from reactive_dsl.runtime.run import compile_options
+
+    opts = compile_options(cfg)
+    record = {**asdict(opts), "robust": True, "jit": "off"}
+    tc = compile_program(program, Robot.bundled(), type(opts)(**record))
+    return asdict(tc.errors)
 
 
 def stats_table(stats: dict) -> Table:

@@ -128,6 +128,17 @@ def run_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    calibration: Annotated[
+        Path | None,
+        typer.Option(
+            "--calibration",
+            help="A `rtask calibrate` file (default: <stem>.calib.toml beside --robot, or "
+            "bundled.calib.toml here for the bundled robot, when it exists).",
+        ),
+    ] = None,
+    no_calibration: Annotated[
+        bool, typer.Option("--no-calibration", help="Ignore any calibration file.")
+    ] = False,
 ) -> None:
     """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
     from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
@@ -155,8 +166,16 @@ def run_cmd(
     if duration is not None and not duration > 0:
         stderr.print(Text("error: --duration must be positive", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT)
+    from reactive_dsl.runtime.calibration import calibration_path, load_calibration
+
+    if calibration is None and not no_calibration:
+        found = calibration_path(None if choice.bundled else choice.path)
+        calibration = found if found.is_file() else None
     try:
         check_errors_option(errors, error_scale)
+        if calibration is not None and not no_calibration:
+            load_calibration(calibration, choice.robot.n)  # a bad file is bad input, up front
+            stderr.print(Text(f"using the calibration {calibration}"))
     except ReactiveDSLError as e:
         stderr.print(Text(f"error: {e}", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT) from None
@@ -171,6 +190,7 @@ def run_cmd(
         eye_camera=choice.frames["camera"] or "camera",
         errors=errors,
         error_scale=error_scale,
+        calibration=None if no_calibration or calibration is None else str(calibration),
     )
     try:
         with Progress(

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from reactive_dsl.compile.context import CompileContext
@@ -45,6 +45,7 @@ class CompileOptions:
         second_stage: solve the redundancy stage (12).
         jit: compile the controller's CasADi functions to machine code: ``"auto"``, ``"on"``
             or ``"off"`` (:mod:`reactive_dsl.control.jit`); None reads ``RTASK_JIT``.
+        calibrated: robust boxes measured by ``rtask calibrate`` (see the attribute).
     """
 
     Ts: float = 0.004
@@ -52,6 +53,9 @@ class CompileOptions:
     robust: bool | None = None
     second_stage: bool = True
     jit: str | None = None
+    #: Calibrated robust boxes (``rtask calibrate``), ``((key, value), ...)`` with keys of
+    #: :class:`RobustErrors`; used for a ``robust`` written without numbers.
+    calibrated: tuple[tuple[str, float], ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -122,6 +126,9 @@ def compile_program(
             wall_m_s2=ROBUST_WALL_M_S2,
             feature_px_s2=ROBUST_FEATURE_PX_S2,
         )
+        given = set(rb.model_fields_set) - {"span"} if rb is not None else set()
+        if opts.calibrated and not given:
+            errors = replace(errors, **dict(opts.calibrated))
     else:
         errors = RobustErrors()
 

@@ -83,6 +83,7 @@ def robust_upper_accel(
     v_p: Expr = 0.0,
     v_dp: Expr = 0.0,
     delta_ddp: Expr = 0.0,
+    ddp_cmd_max: Expr | None = None,
 ) -> Expr:
     """Largest commanded ``p̈`` that keeps ``p ≤ p_max`` robustly invariant, eqs. (22)–(23).
 
@@ -116,6 +117,9 @@ def robust_upper_accel(
         v_p: Half-width of the model error on the next ``p`` (unit).
         v_dp: Half-width of the model error on the next ``ṗ`` (unit/s).
         delta_ddp: Actuation error bound ``Δp̈_max`` (unit/s^2, ``< ddp_max``).
+        ddp_cmd_max: Bound on the commanded ``|p̈|`` when it differs from the braking the set
+            counts on (``ddp_max``): a state pushed out of the set then brakes with up to this
+            (unit/s^2, ``≥ ddp_max``); None: ``ddp_max``.
 
     Returns:
         ``p̈_sup`` (unit/s^2), elementwise.
@@ -143,7 +147,8 @@ def robust_upper_accel(
     s_quadratic = (w - V0) / T
     s_linear = 2.0 * _clip(p_max - P0, -_BIG, _BIG) / (T * T)
     s_real = ca.if_else(c >= 0, s_quadratic, s_linear)
-    return _clip(s_real - dlt_a, -a_max, a_max)
+    a_cmd = a_max if ddp_cmd_max is None else ca.fmax(as_expr(ddp_cmd_max), a_max)
+    return _clip(s_real - dlt_a, -a_cmd, a_max)
 
 
 def robust_lower_accel(
@@ -157,6 +162,7 @@ def robust_lower_accel(
     v_p: Expr = 0.0,
     v_dp: Expr = 0.0,
     delta_ddp: Expr = 0.0,
+    ddp_cmd_max: Expr | None = None,
 ) -> Expr:
     """Smallest commanded ``p̈`` that keeps ``p ≥ p_min`` robustly invariant (eq. (22) mirrored).
 
@@ -178,6 +184,7 @@ def robust_lower_accel(
         v_p,
         v_dp,
         delta_ddp,
+        ddp_cmd_max,
     )
 
 

@@ -52,6 +52,9 @@ class RunConfig:
     errors: str | None = None
     #: Every error magnitude times this (1 = as given).
     error_scale: float = 1.0
+    #: A ``.calib.toml`` of ``rtask calibrate``: its friction model replaces the robot's (in
+    #: :func:`run_program`) and its boxes serve a ``robust`` written without numbers.
+    calibration: str | None = None
 
 
 @dataclass
@@ -96,6 +99,12 @@ def run_program(
 
     cfg = config or RunConfig()
     robot = robot or Robot.bundled()
+    if cfg.calibration is not None:
+        from reactive_dsl.runtime.calibration import apply_friction, load_calibration
+
+        cal = load_calibration(Path(cfg.calibration), robot.n)
+        if cal.friction is not None:
+            apply_friction(robot, cal.friction)
     if sim is None:
         sim = make_sim(cfg, load_scenario(cfg.scenario))
     interp = Interpreter(program, robot, compile_options(cfg))
@@ -103,8 +112,17 @@ def run_program(
 
 
 def compile_options(cfg: RunConfig) -> CompileOptions:
-    """The compile options a run's config implies."""
-    return CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
+    """The compile options a run's config implies (with a calibration's robust boxes)."""
+    calibrated = None
+    if cfg.calibration is not None:
+        from reactive_dsl.runtime.calibration import load_calibration
+
+        boxes = load_calibration(Path(cfg.calibration), 0, check_friction=False).boxes
+        calibrated = tuple(sorted(boxes.items())) or None
+    return CompileOptions(
+        backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage,
+        calibrated=calibrated,
+    )  # fmt: skip
 
 
 def make_sim(cfg: RunConfig, scenario: Any) -> Any:

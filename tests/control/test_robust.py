@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from reactive_dsl.control.robust import (
+    evaluate_numeric,
     invariant_phi,
     robust_accel_bounds_np,
     robust_lower_accel,
@@ -328,3 +329,19 @@ def test_friction_robust_torque_rows() -> None:
     # Exact friction reduces to the plain limit shifted by the friction.
     lo0, hi0 = robust_torque_bounds(tau_max, f_lo, f_lo)
     np.testing.assert_allclose(hi0 - lo0, 2 * tau_max)
+
+
+def test_command_bound_beyond_the_sets_braking() -> None:
+    """``ddp_cmd_max`` only widens the most braking command (a state pushed out of the set);
+    inside the set the bound is the one of the set's own braking."""
+    rng = np.random.default_rng(7)
+    c = _cases(rng, N_STATES)
+    args = [c[k] for k in ("p", "dp", "p_max", "ddp_max", "Ts", "delta_p", "delta_dp", "v_p",
+                           "v_dp", "delta_ddp")]  # fmt: skip
+    plain = robust_upper_accel_np(*args)
+    wide = evaluate_numeric(robust_upper_accel, 1, *args, 3.0 * c["ddp_max"])
+    inside = plain > -c["ddp_max"]
+    np.testing.assert_allclose(wide[inside], plain[inside], rtol=0, atol=1e-9)
+    assert np.all(wide <= c["ddp_max"] + 1e-12)  # never more towards the bound than p̈_max
+    assert np.all(wide[~inside] < -c["ddp_max"][~inside])  # brakes harder when outside
+    assert np.all(wide >= -3.0 * c["ddp_max"] - 1e-9)

@@ -24,6 +24,11 @@ AXES = {"x": 0, "y": 1, "z": 2}
 #: ℓ1 weight of a wall row in the relaxed QP against 1 for task bounds and 10 for visibility:
 #: when the rows cannot all hold, the task's speed and acceleration give way first.
 WALL_PRIORITY = 100.0
+#: A frame pushed out of its wall's invariant set may brake with this many times the task's
+#: acceleration bound (the set itself counts only on the task's): measured, a 55 N push ramped
+#: in over 0.1 s next to the wall outran the observer's feed-forward by ~3 m/s² and the TCP,
+#: braking at 1.5 m/s², crossed by 11-27 mm (the task-acceleration rows then give way first).
+WALL_BRAKE_FACTOR = 3.0
 
 
 @dataclass(eq=False)
@@ -53,8 +58,9 @@ class WallConstraint(Family):
         # v_ṗ/Ts off the braking in every cycle to come: eq. (23) with Δp̈ + v_ṗ/Ts.
         ddp_err = err[4] + err[3] / ctx.Ts
         lo = robust.robust_lower_accel(
-            p, dp, 0.0, self.accel_max, ctx.Ts, err[0], err[1], err[2], err[3], ddp_err
-        )
+            p, dp, 0.0, self.accel_max, ctx.Ts, err[0], err[1], err[2], err[3], ddp_err,
+            WALL_BRAKE_FACTOR * self.accel_max,
+        )  # fmt: skip
         return [RowBlock(self.name, row, lo - drift, ca.SX(ca.inf), False, self, WALL_PRIORITY)]
 
     def parameters(self) -> dict:
