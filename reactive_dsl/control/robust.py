@@ -117,9 +117,10 @@ def robust_upper_accel(
         v_p: Half-width of the model error on the next ``p`` (unit).
         v_dp: Half-width of the model error on the next ``ṗ`` (unit/s).
         delta_ddp: Actuation error bound ``Δp̈_max`` (unit/s^2, ``< ddp_max``).
-        ddp_cmd_max: Bound on the commanded ``|p̈|`` when it differs from the braking the set
-            counts on (``ddp_max``): a state pushed out of the set then brakes with up to this
-            (unit/s^2, ``≥ ddp_max``); None: ``ddp_max``.
+        ddp_cmd_max: Bound on the braking command when it differs from the braking the set
+            counts on (``ddp_max``): a state pushed out of the set while moving towards the
+            bound brakes with up to this, but never harder than stopping within one cycle
+            (``ṗ/Ts``) needs (unit/s^2, ``≥ ddp_max``); None: ``ddp_max``.
 
     Returns:
         ``p̈_sup`` (unit/s^2), elementwise.
@@ -147,8 +148,11 @@ def robust_upper_accel(
     s_quadratic = (w - V0) / T
     s_linear = 2.0 * _clip(p_max - P0, -_BIG, _BIG) / (T * T)
     s_real = ca.if_else(c >= 0, s_quadratic, s_linear)
-    a_cmd = a_max if ddp_cmd_max is None else ca.fmax(as_expr(ddp_cmd_max), a_max)
-    return _clip(s_real - dlt_a, -a_cmd, a_max)
+    if ddp_cmd_max is None:
+        return _clip(s_real - dlt_a, -a_max, a_max)
+    # harder braking only to stop a motion towards the bound (never to drive back faster)
+    a_brake = ca.fmin(ca.fmax(as_expr(ddp_cmd_max), a_max), ca.fmax(a_max, V0 / T))
+    return _clip(s_real - dlt_a, -a_brake, a_max)
 
 
 def robust_lower_accel(

@@ -343,5 +343,11 @@ def test_command_bound_beyond_the_sets_braking() -> None:
     inside = plain > -c["ddp_max"]
     np.testing.assert_allclose(wide[inside], plain[inside], rtol=0, atol=1e-9)
     assert np.all(wide <= c["ddp_max"] + 1e-12)  # never more towards the bound than p̈_max
-    assert np.all(wide[~inside] < -c["ddp_max"][~inside])  # brakes harder when outside
-    assert np.all(wide >= -3.0 * c["ddp_max"] - 1e-9)
+    # outside and moving towards the bound: it brakes harder, never beyond a one-cycle stop
+    v0 = c["dp"] + c["delta_dp"] + c["v_dp"]
+    rushing = ~inside & (v0 / c["Ts"] > 1.01 * c["ddp_max"])
+    assert rushing.sum() > 10
+    assert np.all(wide[rushing] < -c["ddp_max"][rushing])
+    floor = np.maximum(c["ddp_max"], np.minimum(3.0 * c["ddp_max"], v0 / c["Ts"]))
+    assert np.all(wide >= -floor - 1e-9)
+    np.testing.assert_allclose(wide[~rushing], plain[~rushing], rtol=0, atol=1e-9)
