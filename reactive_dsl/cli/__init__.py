@@ -14,7 +14,7 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import bench, check, explain, fmt, lint, reproduce, run
+from reactive_dsl.cli import bench, check, explain, fmt, lint, reproduce, run, sweep
 from reactive_dsl.cli.common import (
     EXIT_OK,
     check_source,
@@ -57,6 +57,7 @@ app.command("run")(run.run_cmd)
 app.command("explain")(explain.explain_cmd)
 app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("bench")(bench.bench_cmd)
+app.command("sweep")(sweep.sweep_cmd)
 
 
 def main() -> None:
