@@ -293,8 +293,8 @@ def _write_summary(spec, episodes, table, out: Path, finished: list, wall: float
 
 def _table(sweep: dict) -> Table:
     t = Table(title="rtask sweep", title_justify="left")
-    for col in ("grid point", "robust", "episodes", "success (95 % CI)", "worst wall",
-                "worst visibility", "errors"):  # fmt: skip
+    t.add_column("grid point", no_wrap=True)
+    for col in ("robust", "n", "success (95 % CI)", "min wall", "min visibility", "errors"):
         t.add_column(col)
     for p in sweep["points"]:
         rate = p["success_rate"]
