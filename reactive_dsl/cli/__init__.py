@@ -14,7 +14,7 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import bench, check, explain, fmt, lint, lsp, reproduce, run
+from reactive_dsl.cli import bench, check, explain, export, fmt, lint, lsp, reproduce, run
 from reactive_dsl.cli.common import (
     EXIT_OK,
     check_source,
@@ -58,6 +58,7 @@ app.command("explain")(explain.explain_cmd)
 app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("bench")(bench.bench_cmd)
 app.command("lsp")(lsp.lsp_cmd)
+app.command("export")(export.export_cmd)
 
 
 def main() -> None:

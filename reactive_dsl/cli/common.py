@@ -198,3 +198,21 @@ def write_report_files(program, cfg, result, out: Path, video: bool) -> None:
         stdout.print(Text(f"wrote {files.video.path} ({files.video.frames} frames)"))
     elif files.video_error is not None:
         stderr.print(Text(f"video: not rendered: {files.video_error}", style="yellow"))
+
+
+def rerun_available() -> bool:
+    """True when rerun-sdk can be imported (``--rerun`` checks before anything runs)."""
+    import importlib.util
+
+    return importlib.util.find_spec("rerun") is not None
+
+
+RERUN_MISSING = "Rerun recordings need rerun-sdk: pip install 'reactive-dsl[rerun]'"
+
+
+def write_rerun_file(trace, summary: dict, path: Path) -> None:
+    """Write a recorded run's trace as a Rerun recording and say so (after the run)."""
+    from reactive_dsl.report.rerun import write_rerun
+
+    info = write_rerun(trace, path, summary=summary)
+    stdout.print(Text(f"wrote {info.path} ({info.cycles} cycles, Rerun)"))

@@ -18,6 +18,7 @@ from reactive_dsl.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
     EXIT_OK,
+    RERUN_MISSING,
     CameraOpt,
     ElbowOpt,
     OutputFormat,
@@ -26,11 +27,14 @@ from reactive_dsl.cli.common import (
     TcpOpt,
     check_source,
     choose,
+    fail,
     print_diagnostics,
     read_source,
+    rerun_available,
     stderr,
     stdout,
     write_report_files,
+    write_rerun_file,
 )
 from reactive_dsl.errors import ReactiveDSLError
 
@@ -97,9 +101,16 @@ def run_cmd(
     elbow: ElbowOpt = None,
     camera: CameraOpt = None,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
+    rerun: Annotated[
+        Path | None,
+        typer.Option("--rerun", help="Also write the run as a Rerun recording (FILE.rrd)."),
+    ] = None,
 ) -> None:
     """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
-    from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+    from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta, write_outputs
+
+    if rerun is not None and not rerun_available():
+        raise fail(RERUN_MISSING)
 
     src = read_source(file)
     program, diagnostics = check_source(src)
@@ -157,4 +168,7 @@ def run_cmd(
         write_outputs(result, out)
         stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
         write_report_files(program, cfg, result, out, video=not no_video)
+    if rerun is not None:
+        trace = {name: result.trace[name] for name in result.trace.cols} | trace_meta(result)
+        write_rerun_file(trace, summary.model_dump(), rerun)
     raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)

@@ -196,7 +196,7 @@ def run_program(
     if outcome == "grasped" and target_name is not None and not sim.object_held(target_name):
         outcome, message = "fault", f"the gripper closed but `{target_name}` is not held"
     summary = summarise(trace, interp, sim, outcome, message, cfg, program, target_name is not None)
-    meta = {"wall_time_s": wall_time}
+    meta = {"wall_time_s": wall_time, "scene": cfg.scene}
     return RunResult(summary=summary, trace=trace, interpreter=interp, meta=meta)
 
 
@@ -301,12 +301,26 @@ def write_outputs(result: RunResult, out: Path) -> None:
     """``summary.json`` and ``trace.npz`` into ``out`` (created)."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(result.summary.model_dump(), indent=2) + "\n")
+    result.trace.save(out / "trace.npz", trace_meta(result))
+
+
+def trace_meta(result: RunResult) -> dict[str, np.ndarray]:
+    """What ``trace.npz`` holds beside the per-cycle columns, so a recording can be redrawn
+    (figures, Rerun, the viewer) without the robot or the controller's constants."""
     tc = result.interpreter.tc
-    meta = {
+    robot = result.interpreter.robot
+    cam = getattr(robot, "camera", None)
+    return {
         "row_names": np.array([lay.name for lay in tc.qp.blocks]),
         "row_start": np.array([lay.start for lay in tc.qp.blocks]),
         "row_stop": np.array([lay.stop for lay in tc.qp.blocks]),
-        "joint_names": np.array(list(result.interpreter.robot.joint_names)),
+        "row_hard": np.array([bool(lay.hard) for lay in tc.qp.blocks]),
+        "joint_names": np.array(list(robot.joint_names)),
         "wall_names": np.array([w.name for w in tc.walls]),
+        "q_min": np.asarray(robot.q_min, dtype=float),
+        "q_max": np.asarray(robot.q_max, dtype=float),
+        "dq_max": np.asarray(robot.dq_max, dtype=float),
+        "tau_max": np.asarray(robot.tau_max, dtype=float),
+        "image_size": np.array([cam.width, cam.height] if cam is not None else [], dtype=int),
+        "scene": np.array(str(result.meta.get("scene") or "")),
     }
-    result.trace.save(out / "trace.npz", meta)

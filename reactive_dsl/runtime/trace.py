@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 
 PHASES = ("start", "reach", "pregrasp", "approach", "close", "lift", "track", "done")
+#: What each column of ``timings_ns`` times (the interpreter's ``timings``), ns.
+TIMINGS = ("kinematics", "otg", "qp_data", "qp_stage1", "qp_stage2", "cycle")
 
 
 class Trace:

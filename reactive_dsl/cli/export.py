@@ -1,0 +1,54 @@
+"""``rtask export``: turn a recorded run (``--out DIR`` of ``rtask run``) into other formats."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from reactive_dsl.cli.common import (
+    EXIT_OK,
+    RERUN_MISSING,
+    fail,
+    rerun_available,
+    write_rerun_file,
+)
+
+
+def export_cmd(
+    run_dir: Annotated[Path, typer.Argument(help="A folder `rtask run --out` wrote.")],
+    rerun: Annotated[
+        Path | None, typer.Option("--rerun", help="Write a Rerun recording (FILE.rrd).")
+    ] = None,
+) -> None:
+    """Export a recorded run (its trace.npz and summary.json), e.g. as a Rerun recording."""
+    from reactive_dsl.errors import ReactiveDSLError
+    from reactive_dsl.runtime.trace import load_trace
+
+    if rerun is None:
+        raise fail("nothing to export: give --rerun FILE.rrd")
+    if not rerun_available():
+        raise fail(RERUN_MISSING)
+    trace_file = run_dir / "trace.npz"
+    if not trace_file.is_file():
+        raise fail(f"{run_dir}: no trace.npz (a folder written by `rtask run --out`)")
+    try:
+        trace = load_trace(trace_file)
+    except (OSError, ValueError) as e:
+        raise fail(f"{trace_file}: not a readable trace: {e}") from None
+    summary = {}
+    summary_file = run_dir / "summary.json"
+    if summary_file.is_file():
+        try:
+            summary = json.loads(summary_file.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:
+            raise fail(f"{summary_file}: not readable JSON: {e}") from None
+    try:
+        write_rerun_file(trace, summary, rerun)
+    except ReactiveDSLError as e:
+        raise fail(str(e)) from None
+    except OSError as e:
+        raise fail(f"cannot write {rerun}: {e.strerror or e}") from None
+    raise typer.Exit(EXIT_OK)
