@@ -1,9 +1,10 @@
-"""The wheel is self-contained: built, installed into a fresh venv, it checks programs with its
-own grammar and ships the robot assets and built-in scenarios.
+"""The wheel is self-contained: built, installed with its real dependencies into a fresh venv
+(no system site-packages, so nothing can come from this machine's other installations), it
+checks and runs programs from outside the checkout with its own grammar, robot assets and
+built-in scenarios.
 
-The venv sees the system's site-packages so that the heavy dependencies (MuJoCo, Pinocchio,
-CasADi, ...) need no download; the package itself is installed from the wheel alone
-(``--no-deps``) and must be imported from the venv, never from the source tree.
+The dependencies are resolved with the checkout's ``constraints.txt`` (the versions CI tests),
+so this takes a download (or pip's cache) of each: about a minute and a half here.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+CONSTRAINTS = ROOT / "constraints.txt"
 
 PROBE = """
 import json, pathlib, tomllib
@@ -42,12 +44,14 @@ print(json.dumps({
 """
 
 
-def _run(args: list[str | Path], cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+def _run(
+    args: list[str | Path], cwd: Path, env: dict[str, str] | None = None, timeout: float = 900
+) -> subprocess.CompletedProcess:
+    base = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     return subprocess.run(
         [str(a) for a in args],
         cwd=cwd,
-        env=env,
+        env={**base, **(env or {})},
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -66,13 +70,19 @@ def test_wheel_installs_into_a_fresh_venv_and_works(tmp_path: Path) -> None:
     (wheel,) = dist.glob("reactive_dsl-*.whl")
 
     venv = tmp_path / "venv"
-    _ok(_run([sys.executable, "-m", "venv", "--system-site-packages", venv], cwd=tmp_path))
+    # the base interpreter, never this venv's packages: a venv made from a venv's python
+    # is based on the base installation, and without --system-site-packages sees none of it
+    _ok(_run([sys.executable, "-m", "venv", venv], cwd=tmp_path))
     python, rtask = venv / "bin" / "python", venv / "bin" / "rtask"
-    # --ignore-installed: the source tree's editable install is visible through the system
-    # site-packages and would otherwise count as "already satisfied".
-    _ok(_run([python, "-m", "pip", "install", "--no-deps", "--ignore-installed", wheel], tmp_path))
+    constraints = ["-c", CONSTRAINTS] if CONSTRAINTS.is_file() else []
+    _ok(_run([python, "-m", "pip", "install", "-q", *constraints, wheel], tmp_path))
     where = _run([python, "-c", "import site; print(site.getsitepackages()[0])"], tmp_path)
     site = Path(_ok(where).stdout.strip())
+    # the venv sees neither the checkout nor this interpreter's installed packages
+    paths = _ok(_run([python, "-c", "import json, sys; print(json.dumps(sys.path))"], tmp_path))
+    seen = {Path(p).resolve() for p in json.loads(paths.stdout) if p}
+    assert ROOT not in seen
+    assert not seen & {Path(p).resolve() for p in sys.path if p.endswith("site-packages")}
 
     # Run from outside the checkout, so nothing can come from the source tree by accident.
     facts = json.loads(_ok(_run([python, "-c", PROBE], cwd=tmp_path)).stdout)
@@ -88,8 +98,18 @@ def test_wheel_installs_into_a_fresh_venv_and_works(tmp_path: Path) -> None:
     ]
     assert facts["scenarios"] == {"nominal.toml": True, "push.toml": True}
 
-    # The venv's own console script, as a user runs it in a checkout.
-    checked = _ok(_run([rtask, "check", "programs/case_study.task"], cwd=ROOT))
-    assert checked.stdout.strip() == "programs/case_study.task: ok"
-    version = _ok(_run([rtask, "--version"], cwd=tmp_path))
+    # The venv's own console script, as a user runs it: check, then a short simulated run.
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "prog.task").write_text("reach [0.45, 0.3, 0.35] tolerance 5 mm\n", encoding="utf-8")
+    env = {"RTASK_CACHE_DIR": str(tmp_path / "cache"), "MPLCONFIGDIR": str(tmp_path / "mpl")}
+    checked = _ok(_run([rtask, "check", "prog.task"], cwd=work, env=env))
+    assert checked.stdout.strip() == "prog.task: ok"
+    version = _ok(_run([rtask, "--version"], cwd=work, env=env))
     assert version.stdout.strip().startswith("rtask ")
+    args = ["--perception", "truth", "--no-video", "--scenario", "push", "--out", "out"]
+    _ok(_run([rtask, "run", "prog.task", *args], cwd=work, env=env))
+    summary = json.loads((work / "out" / "summary.json").read_text("utf-8"))
+    assert summary["outcome"] == "reached", summary["message"]
+    assert (work / "out" / "trace.npz").is_file()
+    assert any((work / "out" / "plots").iterdir())
