@@ -14,7 +14,7 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import bench, check, explain, fmt, lint, reproduce, run
+from reactive_dsl.cli import bench, check, examples, explain, fmt, init, lint, reproduce, run
 from reactive_dsl.cli.common import (
     EXIT_OK,
     check_source,
@@ -29,7 +29,7 @@ app = typer.Typer(
     name="rtask",
     help="Check, lint, format and run one-instruction robot task programs.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
 
@@ -57,6 +57,8 @@ app.command("run")(run.run_cmd)
 app.command("explain")(explain.explain_cmd)
 app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("bench")(bench.bench_cmd)
+app.command("examples")(examples.examples_cmd)
+app.command("init")(init.init_cmd)
 
 
 def main() -> None:

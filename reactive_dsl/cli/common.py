@@ -8,6 +8,7 @@ found a file to reformat; 2 bad input (syntax, type, usage, unreadable file).
 from __future__ import annotations
 
 import errno
+import glob
 import json
 import sys
 from dataclasses import dataclass, field
@@ -33,16 +34,33 @@ stdout = Console(highlight=False, soft_wrap=True)
 stderr = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
+#: A program argument naming a bundled example: ``example:case_study``.
+EXAMPLE_PREFIX = "example:"
+
+
 class OutputFormat(StrEnum):
     """How diagnostics are printed."""
 
     text = "text"
     json = "json"
+    github = "github"
+    sarif = "sarif"
 
 
-FilesArg = Annotated[list[str], typer.Argument(help="Program files; `-` reads standard input.")]
+FilesArg = Annotated[
+    list[str],
+    typer.Argument(
+        help="Program files, directories (their *.task files), globs (`'dir/**/*.task'`) or "
+        "`example:NAME`; `-` reads standard input."
+    ),
+]
 FormatOpt = Annotated[
-    OutputFormat, typer.Option("--format", "-f", help="Diagnostics as text or JSON.")
+    OutputFormat,
+    typer.Option(
+        "--format",
+        "-f",
+        help="Diagnostics as text, JSON, GitHub annotations (`::error file=...`) or SARIF 2.1.",
+    ),
 ]
 
 
@@ -53,6 +71,8 @@ class Source:
     name: str
     text: str = ""
     diagnostics: list[Diagnostic] = field(default_factory=list)
+    #: The file read (None for stdin); an example's is inside the installed package.
+    path: Path | None = None
 
     @property
     def readable(self) -> bool:
@@ -60,24 +80,96 @@ class Source:
         return not self.diagnostics
 
 
-def read_source(file: str) -> Source:
-    """Read ``file`` (``-`` for stdin) as UTF-8; unreadable or undecodable input -> E112/E111."""
-    name = STDIN_NAME if file == "-" else file
+def examples_hint() -> str:
+    """Where the bundled examples are, for an error about a missing program."""
+    from reactive_dsl.resources import examples_dir
+
     try:
-        if file != "-":
-            data = Path(file).read_bytes()
+        where = examples_dir()
+    except FileNotFoundError:
+        return "`rtask examples` lists the bundled example programs"
+    return f"`rtask examples` lists the bundled programs (in {where}); run one as `example:NAME`"
+
+
+def example_path(file: str) -> Path:
+    """The path of ``example:NAME`` (``NAME`` with or without ``.task``).
+
+    Raises:
+        FileNotFoundError: No bundled example has that name (the message lists them).
+    """
+    from reactive_dsl.resources import example_programs
+
+    name = file.removeprefix(EXAMPLE_PREFIX).removesuffix(".task")
+    programs = example_programs()
+    if name not in programs:
+        raise FileNotFoundError(
+            f"no bundled example `{name}`; there are: {', '.join(programs) or 'none'}"
+        )
+    return programs[name]
+
+
+def read_source(file: str) -> Source:
+    """Read ``file`` (``-`` for stdin, ``example:NAME`` for a bundled example) as UTF-8;
+    unreadable or undecodable input -> E112/E111."""
+    name = STDIN_NAME if file == "-" else file
+    path: Path | None = None
+    try:
+        if file.startswith(EXAMPLE_PREFIX):
+            path = example_path(file)
+            data = path.read_bytes()
+        elif file != "-":
+            path = Path(file)
+            data = path.read_bytes()
         elif sys.stdin is None:  # started with standard input closed
             raise OSError(errno.EBADF, "standard input is closed")
         else:
             data = sys.stdin.buffer.read()
+    except FileNotFoundError as exc:
+        hint = examples_hint()
+        if file.startswith(EXAMPLE_PREFIX):
+            reason, hint = str(exc), "`rtask examples` lists them"
+        else:
+            reason = exc.strerror or "No such file or directory"
+        message = f"cannot read `{file}`: {reason}"
+        found = Diagnostic.make("E112", message, Span.at_offset("", 0), hint)
+        return Source(name, "", [found], path)
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         return Source(
             name,
             "",
             [Diagnostic.make("E112", f"cannot read `{file}`: {reason}", Span.at_offset("", 0))],
+            path,
         )
-    return decode_source(name, data)
+    src = decode_source(name, data)
+    src.path = path
+    return src
+
+
+def expand_files(files: list[str]) -> list[str]:
+    """Program arguments as files: a directory gives its ``*.task`` files (sorted, not its
+    subdirectories'), a glob its matches (``**`` recurses); others are kept as given.
+
+    A directory without programs or a glob without a match is kept, so reading it reports why.
+    """
+    out: list[str] = []
+    for file in files:
+        if file == "-" or file.startswith(EXAMPLE_PREFIX):
+            out.append(file)
+        elif Path(file).is_dir():
+            found = sorted(str(p) for p in Path(file).glob("*.task") if p.is_file())
+            out.extend(found or [file])
+        elif glob.has_magic(file) and not Path(file).exists():
+            found = sorted(p for p in glob.glob(file, recursive=True) if Path(p).is_file())
+            out.extend(found or [file])
+        else:
+            out.append(file)
+    return out
+
+
+def read_sources(files: list[str]) -> list[Source]:
+    """:func:`read_source` of every file :func:`expand_files` finds in the arguments."""
+    return [read_source(f) for f in expand_files(files)]
 
 
 def decode_source(name: str, data: bytes) -> Source:
@@ -102,13 +194,34 @@ def decode_source(name: str, data: bytes) -> Source:
     return Source(name, text.removeprefix("\ufeff"))
 
 
+def _file_of(src: Source) -> str:
+    """The file a tool should open for ``src``: the path read, else the name shown."""
+    if src.path is not None and src.name.startswith(EXAMPLE_PREFIX):
+        return str(src.path)
+    return src.name
+
+
 def print_diagnostics(results: list[tuple[Source, list[Diagnostic]]], fmt: OutputFormat) -> None:
-    """Print every file's diagnostics as text (with source excerpts) or as one JSON object."""
+    """Print every file's diagnostics as text (with source excerpts), one JSON object, GitHub
+    workflow annotations or a SARIF 2.1.0 log."""
     if fmt is OutputFormat.json:
         # Exactly the contract's keys (DESIGN.md): tools parse this; the file order is the
         # order of the arguments.
-        items = [d.to_dict() for _, diagnostics in results for d in diagnostics]
+        items = [{"file": _file_of(src), **d.to_dict()} for src, ds in results for d in ds]
         sys.stdout.write(json.dumps({"diagnostics": items}, indent=2) + "\n")
+        return
+    if fmt is OutputFormat.github:
+        from reactive_dsl.cli.annotations import github_line
+
+        for src, diagnostics in results:
+            for d in diagnostics:
+                sys.stdout.write(github_line(_file_of(src), d) + "\n")
+        return
+    if fmt is OutputFormat.sarif:
+        from reactive_dsl.cli.annotations import sarif_log
+
+        log = sarif_log([(_file_of(src), ds) for src, ds in results])
+        sys.stdout.write(json.dumps(log, indent=2) + "\n")
         return
     errors = warnings = 0
     for src, diagnostics in results:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -18,7 +19,7 @@ from reactive_dsl.cli.common import (
     Source,
     check_source,
     print_diagnostics,
-    read_source,
+    read_sources,
     stderr,
     stdout,
 )
@@ -30,12 +31,19 @@ def fmt_cmd(
     check_only: Annotated[
         bool, typer.Option("--check", help="Write nothing; exit 1 if a file would change.")
     ] = False,
+    diff: Annotated[
+        bool,
+        typer.Option("--diff", help="Write nothing; print a unified diff of what would change."),
+    ] = False,
 ) -> None:
-    """Rewrite programs in canonical form (in place; `-` prints the result to stdout)."""
+    """Rewrite programs in canonical form (in place; `-` prints the result to stdout).
+
+    Example: `rtask fmt --check programs` (CI), `rtask fmt --diff my.task`, `rtask fmt my.task`.
+    """
     bad: list[tuple[Source, list[Diagnostic]]] = []
     changed = unwritable = False
-    for file in files:
-        src = read_source(file)
+    for src in read_sources(files):
+        file = src.name
         program, diagnostics = check_source(src)
         if program is None:
             bad.append((src, diagnostics))
@@ -43,11 +51,21 @@ def fmt_cmd(
         formatted = format_program(program)
         changed = changed or formatted != src.text
         # File names are printed as Text: a `[` in a name is not rich markup.
-        if check_only:
+        if diff:
+            lines = difflib.unified_diff(
+                src.text.splitlines(keepends=True),
+                formatted.splitlines(keepends=True),
+                f"a/{src.name}",
+                f"b/{src.name}",
+            )
+            sys.stdout.writelines(lines)
+        elif check_only:
             if formatted != src.text:
                 stdout.print(Text(f"would reformat {src.name}"))
-        elif file == "-":
+        elif src.path is None:  # standard input
             sys.stdout.write(formatted)
+        elif formatted != src.text and file.startswith("example:"):
+            stderr.print(Text(f"{file}: not rewritten (a bundled example; copy it first)"))
         elif formatted != src.text:
             try:
                 Path(file).write_text(formatted, encoding="utf-8")
@@ -60,4 +78,4 @@ def fmt_cmd(
         print_diagnostics(bad, OutputFormat.text)
     if bad or unwritable:
         raise typer.Exit(EXIT_BAD_INPUT)
-    raise typer.Exit(EXIT_FAILED if check_only and changed else EXIT_OK)
+    raise typer.Exit(EXIT_FAILED if (check_only or diff) and changed else EXIT_OK)

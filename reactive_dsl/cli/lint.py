@@ -21,7 +21,7 @@ from reactive_dsl.cli.common import (
     choose,
     facts_of,
     print_diagnostics,
-    read_source,
+    read_sources,
     stderr,
 )
 from reactive_dsl.language import Diagnostic, has_errors
@@ -39,6 +39,8 @@ def lint_cmd(
     """Check programs, then lint them against the robot and scene (exit 1 on lint errors).
 
     The robot is the bundled arm in its scene unless --robot names another.
+
+    Example: `rtask lint example:case_study`, `rtask lint programs/ --format sarif > lint.sarif`.
     """
     from reactive_dsl.errors import RobotModelError
 
@@ -49,7 +51,7 @@ def lint_cmd(
         raise typer.Exit(EXIT_BAD_INPUT) from None
     results: list[tuple[Source, list[Diagnostic]]] = []
     bad_input = failed = False
-    for src in map(read_source, files):
+    for src in read_sources(files):
         program, diagnostics = check_source(src)
         if program is None:
             bad_input = True

@@ -5,6 +5,7 @@ Text and JSON output come from the same :class:`Diagnostic` object (STYLE: sqlfl
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict
@@ -14,6 +15,8 @@ from reactive_dsl.language.span import Span, position
 
 #: Longest source excerpt shown under a diagnostic, in characters.
 _EXCERPT = 100
+#: A hint that names the replacement of the diagnostic's span (``rtask check --fix``).
+_DID_YOU_MEAN = re.compile(r"did you mean `([^`]+)`\?")
 
 
 class Diagnostic(BaseModel):
@@ -44,6 +47,12 @@ class Diagnostic(BaseModel):
     def is_error(self) -> bool:
         """True for ``severity == "error"``."""
         return self.severity == "error"
+
+    @property
+    def suggestion(self) -> str | None:
+        """The text that replaces the span when the hint is a did-you-mean, else None."""
+        m = _DID_YOU_MEAN.fullmatch(self.hint or "")
+        return m.group(1) if m else None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form fixed by DESIGN.md (1-based ``line``/``column``)."""

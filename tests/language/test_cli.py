@@ -26,6 +26,7 @@ BAD = sorted((ROOT / "programs" / "bad").glob("*.task"))
 BAD_E = [p for p in BAD if p.name.startswith("e")]
 BAD_L = [p for p in BAD if p.name.startswith("l")]
 CONTRACT_KEYS = {
+    "file",
     "severity",
     "code",
     "message",
