@@ -14,7 +14,18 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import bench, check, examples, explain, fmt, init, lint, reproduce, run
+from reactive_dsl.cli import (
+    bench,
+    check,
+    examples,
+    explain,
+    fmt,
+    init,
+    lint,
+    lsp,
+    reproduce,
+    run,
+)
 from reactive_dsl.cli.common import (
     EXIT_OK,
     check_source,
@@ -59,6 +70,7 @@ app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("bench")(bench.bench_cmd)
 app.command("examples")(examples.examples_cmd)
 app.command("init")(init.init_cmd)
+app.command("lsp")(lsp.lsp_cmd)
 
 
 def main() -> None:
