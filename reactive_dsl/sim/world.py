@@ -17,6 +17,7 @@ Pushes and placements are in :mod:`reactive_dsl.sim.disturbances`, the gripper i
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any
 
@@ -34,6 +35,7 @@ from reactive_dsl.sim.camera import (
     EyeCamera,
 )
 from reactive_dsl.sim.disturbances import Pushes, check_push_bodies, free_body_placements
+from reactive_dsl.sim.errors import ErrorModel, ErrorSpec, arm_bodies
 from reactive_dsl.sim.gripper import LIFT_HEIGHT_M, Gripper
 from reactive_dsl.sim.scenario import Scenario
 from reactive_dsl.sim.sensors import ArmSensors, Measured
@@ -113,6 +115,7 @@ class Sim:
         kd: ArrayLike | None = None,
         placements: dict[str, ArrayLike] | None = None,
         eye_camera: str = EYE_CAMERA,
+        errors: ErrorSpec | None = None,
     ) -> None:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
@@ -176,6 +179,15 @@ class Sim:
         self.q_noise_std = float(q_noise_std)
         self.dq_noise_std = float(dq_noise_std)
         self._rng = np.random.default_rng(seed)
+        #: Largest ``|demanded| - tau_max`` of any arm servo during the last step, N m (the
+        #: servo law's torque before the actuator clips it).
+        self.torque_excess = -math.inf
+        #: Some servo sat at its torque limit during the last step (the plant clipped it).
+        self.torque_saturated = False
+        self._nominal = ErrorModel.plant_parameters(m)
+        self.errors: ErrorModel | None = None
+        self.plant_factors: dict[str, Any] = {}
+        self.set_errors(errors if errors is not None else self.scenario.errors, seed)
         n = self.n
         self._meas = Measured(0.0, np.zeros(n), np.zeros(n), np.zeros(n), 0.0)
         self._object_rest_z: dict[str, float] = {}
@@ -218,6 +230,20 @@ class Sim:
         self.scenario = scenario
         self._pushes = Pushes(scenario, bodies)
         self.max_push_N = float(scenario.max_push_N)
+
+    def set_errors(self, spec: ErrorSpec | None, seed: int) -> None:
+        """Draw the world's errors from ``spec`` with ``seed`` (None or all zero: an exact world).
+
+        The plant's parameters go back to the scene's before the new draw is applied, so a
+        Sim reused for many episodes gives each the world its seed draws.
+        """
+        ErrorModel.restore_plant(self.model, self._nominal)
+        self.errors, self.plant_factors = None, {}
+        if spec is not None and spec.any:
+            self.errors = ErrorModel(spec, seed, self.n)
+            bodies = arm_bodies(self.model, self._servos.joints)
+            last = int(self.model.jnt_bodyid[self._servos.joints[-1]])
+            self.plant_factors = self.errors.apply_plant(self.model, bodies, self._dofadr, last)
 
     # ------------------------------------------------------------------ model discovery
     def _designated_object(self, m: Any) -> str | None:
@@ -282,6 +308,9 @@ class Sim:
         self._k = 0
         self._pushing = False
         self._rng = np.random.default_rng(self.seed)
+        if self.errors is not None:
+            self.errors.reset()
+        self.torque_excess, self.torque_saturated = -math.inf, False
         self._eye.reset()
         self._object_rest_z = {
             name: float(d.xpos[b, 2]) for name, b in self._names[mj.mjtObj.mjOBJ_BODY].items()
@@ -292,7 +321,7 @@ class Sim:
             mj.mj_forward(m, d)
         self._measure()
         if self.camera_enabled:
-            self._eye.capture(self.t)
+            self._eye.capture(self.t, self._frame_timing())
         return self._meas
 
     def step(
@@ -321,6 +350,7 @@ class Sim:
 
         pushes, xfrc = self._pushes, self._xfrc
         i0 = self._k * self.substeps
+        excess = -math.inf
         for i in range(self.substeps):
             t = (i0 + i) * self.physics_dt
             if pushes.active(t):
@@ -329,9 +359,12 @@ class Sim:
             elif self._pushing:
                 pushes.clear(xfrc)
                 self._pushing = False
+            excess = max(excess, servos.demand_excess(d))
             mj.mj_step2(m, d)  # actuation, constraints, integration
             mj.mj_step1(m, d)  # kinematics and position/velocity sensors of the new state
             servos.advance()
+        self.torque_excess = excess
+        self.torque_saturated = excess >= -1e-9 * float(self.tau_max.min())
         self._k += 1
         if d.time < self.t - 1e-6:  # MuJoCo resets the data when the accelerations blow up
             raise TaskRuntimeError(
@@ -340,7 +373,7 @@ class Sim:
             )
         self._measure()
         if self.camera_enabled and self._eye.due(self.t):
-            self._eye.capture(self.t)
+            self._eye.capture(self.t, self._frame_timing())
         return self._meas
 
     def measure(self) -> Measured:
@@ -352,6 +385,16 @@ class Sim:
         meas.t = self.t
         self._sensors.read(meas, self.data, self._servos.force)
         self._sensors.add_noise(meas, self._rng, self.q_noise_std, self.dq_noise_std)
+        if self.errors is not None:
+            self.errors.corrupt_joints(meas.q, meas.dq)
+
+    def _frame_timing(self) -> tuple[bool, float, float] | None:
+        return None if self.errors is None else self.errors.frame_timing(self.camera_latency_s)
+
+    def joint_state(self, q_out: FloatArray, dq_out: FloatArray) -> None:
+        """The arm's true joint positions and velocities (no encoder errors) into the arrays."""
+        np.take(self.data.qpos, self._qadr, out=q_out)
+        np.take(self.data.qvel, self._dofadr, out=dq_out)
 
     # ------------------------------------------------------------------ ground truth
     def site_position(self, name: str) -> FloatArray:
