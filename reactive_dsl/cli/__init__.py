@@ -14,7 +14,21 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import bench, calibrate, check, explain, fmt, lint, lsp, reproduce, run
+from reactive_dsl.cli import (  # one per line: each command is one module
+    bench,
+    calibrate,
+    check,
+    examples,
+    explain,
+    export,
+    fmt,
+    init,
+    lint,
+    lsp,
+    reproduce,
+    run,
+    sweep,
+)
 from reactive_dsl.cli.common import (
     EXIT_OK,
     check_source,
@@ -29,7 +43,7 @@ app = typer.Typer(
     name="rtask",
     help="Check, lint, format and run one-instruction robot task programs.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
 
@@ -58,7 +72,11 @@ app.command("explain")(explain.explain_cmd)
 app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("calibrate")(calibrate.calibrate_cmd)
 app.command("bench")(bench.bench_cmd)
+app.command("examples")(examples.examples_cmd)
+app.command("init")(init.init_cmd)
 app.command("lsp")(lsp.lsp_cmd)
+app.command("sweep")(sweep.sweep_cmd)
+app.command("export")(export.export_cmd)
 
 
 def main() -> None:
