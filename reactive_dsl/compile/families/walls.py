@@ -56,10 +56,14 @@ class WallConstraint(Family):
         # A velocity model error v_ṗ that persists (a push the observer lags behind, a heavier
         # link: measured, the residual keeps its sign for whole braking manoeuvres) takes
         # v_ṗ/Ts off the braking in every cycle to come: eq. (23) with Δp̈ + v_ṗ/Ts.
+        # The set counts on braking with the task's acceleration; the shortfall is made up by
+        # commanding up to that much more (within WALL_BRAKE_FACTOR x the task's), so a large
+        # measured shortfall costs harder braking at the wall, not a wall that cannot be
+        # approached.
         ddp_err = err[4] + err[3] / ctx.Ts
         lo = robust.robust_lower_accel(
-            p, dp, 0.0, self.accel_max, ctx.Ts, err[0], err[1], err[2], err[3], ddp_err,
-            WALL_BRAKE_FACTOR * self.accel_max,
+            p, dp, 0.0, self.accel_max + ddp_err, ctx.Ts, err[0], err[1], err[2], err[3],
+            ddp_err, WALL_BRAKE_FACTOR * self.accel_max,
         )  # fmt: skip
         return [RowBlock(self.name, row, lo - drift, ca.SX(ca.inf), False, self, WALL_PRIORITY)]
 
