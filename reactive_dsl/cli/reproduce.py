@@ -118,6 +118,7 @@ def reproduce_cmd(
             cfg = RunConfig(
                 scenario=scenario, robust=robust, seed=seed, duration=duration,
                 perception=perception.value, errors=errors, error_scale=error_scale,
+                calibration=None if calibration is None else str(calibration),
             )  # fmt: skip
             with stderr.status(f"running {src_name} ({label}, scenario {scenario})..."):
                 result = run_program(program, cfg)

@@ -48,7 +48,7 @@ def plot_episode_stats(stats: dict[str, Any], runs: dict[str, list[dict]], path:
     ax_wall.set_xlabel("smallest wall margin per episode (mm)")
     ax_wall.legend()
     ax_vis.axvline(0.0, color="tab:red", lw=2)
-    ax_vis.set_xlabel("smallest visibility margin per episode (px, clipped at -100)")
+    ax_vis.set_xlabel("smallest visibility margin per episode (px; below -100 at -100)")
     ax_vis.legend()
     err = stats.get("errors", {})
     fig.suptitle(
