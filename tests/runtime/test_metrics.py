@@ -49,7 +49,8 @@ def test_wall_crossed_and_relaxed_fail_the_run(shoved) -> None:
     s = shoved.summary
     assert s.wall_min_margin_m < -0.001 and s.wall_crossed
     assert s.wall_relaxed_cycles > 0
-    assert any(r.name.startswith("wall") for r in s.relaxed)
+    walls = [r for r in s.relaxed if r.name.startswith("wall")]
+    assert walls and walls[0].source.startswith("wall y >= 0.2") and walls[0].line is not None
     assert not s.success
 
 

@@ -119,15 +119,16 @@ def test_a_target_moved_mid_run_is_followed_without_a_jump(robot: Robot) -> None
     assert np.all(accel.max(axis=0) <= robot.ddq_max * 1.1)
 
 
-def test_walls_that_trap_the_start_relax_with_their_spans_and_no_nan(robot: Robot) -> None:
+def test_a_wall_that_traps_the_start_outranks_the_task_bounds_and_no_nan(robot: Robot) -> None:
     prog = parse("reach [0.4, 0.3, 0.3] wall y >= 0.5 for tcp")
     res = run_program(prog, RunConfig(perception="truth", duration=2.0), robot=robot)
     s = res.summary
-    assert not s.success
+    assert not s.success and s.wall_crossed  # the TCP starts 100 mm beyond the wall
     assert s.qp_infeasible_cycles > 0
-    walls = [r for r in s.relaxed if r.name == "wall y>=0.5 [tcp]"]
-    assert walls and walls[0].source == "wall y >= 0.5 for tcp"
-    assert (walls[0].line, walls[0].column) == (1, 23)
+    # walls outrank the task's speed and acceleration in the relaxed QP: those give way and
+    # the arm is brought to the allowed side (measured: it ends at the wall, 0 mm)
+    assert s.relaxed and {r.name for r in s.relaxed} <= {"task velocity", "task acceleration"}
+    assert res.trace["wall_margin"][-1, 0] >= -0.001
     tr = res.trace
     for col in ("q_ref", "dq_ref", "tau_ff", "u"):
         assert np.all(np.isfinite(tr[col])), col
