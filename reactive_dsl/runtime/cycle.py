@@ -34,6 +34,7 @@ from reactive_dsl.control.observer import OBSERVER_DAMPING, OBSERVER_GAIN, obser
 from reactive_dsl.control.qp import BoundFunction
 from reactive_dsl.robot.symbolic import SymbolicRobot, log3
 from reactive_dsl.runtime.compliance import compensated_share, push_force
+from reactive_dsl.runtime.safety import JOINT_LIMIT_TOL_RAD, TORQUE_ENVELOPE, VELOCITY_ENVELOPE
 
 TASK_DIM = 6
 
@@ -98,7 +99,12 @@ class CycleFunctions:
         self._obs_next = np.zeros(3 * n + 6)
         self._flags = np.zeros(2)  # [observer started, tau valid]
         self.R_goal = np.eye(3)
-        self.check = np.zeros(1)
+        #: [sum of the measurements (finite iff they are), largest excess over the envelope
+        #: of :mod:`~reactive_dsl.runtime.safety` (> 0: implausible)]
+        self.check = np.zeros(2)
+        #: The command's postcondition: [sum of q_ref, dq_ref, tau_ff (finite iff they are),
+        #: largest excess over the robot's limits (> 0: outside one)]
+        self.out_check = np.zeros(2)
         self.x = param("task_x", TASK_DIM)
         self.dx = np.zeros(TASK_DIM)
         self.x_ref = param("task_x_ref", TASK_DIM)
@@ -151,7 +157,7 @@ class CycleFunctions:
                otg_next[1]]  # fmt: skip
         for k, arr in enumerate(ins):
             o.arg(k, arr)
-        for k, arr in enumerate([*command, self.ddx, self.dx_next, self._adm]):
+        for k, arr in enumerate([*command, self.ddx, self.dx_next, self._adm, self.out_check]):
             o.res(k, arr)
 
     # ------------------------------------------------------------------ construction
@@ -163,8 +169,17 @@ class CycleFunctions:
         RgT = ca.SX.sym("R_goal", 3, 3)  # a row-major R_goal read column-major: R_goalᵀ
         sr = SymbolicRobot(robot.model, q, dq)
         M, h = sr.mass_matrix(), sr.nonlinear_effects()
-        # NaN or inf anywhere in the measurements shows in this sum
-        outs: list[ca.SX] = [ca.sum1(q) + ca.sum1(dq) + ca.if_else(flags[1] > 0.5, ca.sum1(tau), 0)]
+        # NaN or inf anywhere in the measurements shows in this sum; a value outside the
+        # plausible envelope (runtime/safety.py) makes the second entry positive
+        q_lo, q_hi = robot.q_min - JOINT_LIMIT_TOL_RAD, robot.q_max + JOINT_LIMIT_TOL_RAD
+        excess = ca.vertcat(
+            q - ca.DM(q_hi),
+            ca.DM(q_lo) - q,
+            ca.fabs(dq) - ca.DM(VELOCITY_ENVELOPE * robot.dq_max),
+            ca.if_else(flags[1] > 0.5, ca.fabs(tau) - ca.DM(TORQUE_ENVELOPE * robot.tau_max), -1.0),
+        )
+        total = ca.sum1(q) + ca.sum1(dq) + ca.if_else(flags[1] > 0.5, ca.sum1(tau), 0)
+        outs: list[ca.SX] = [ca.vertcat(total, ca.mmax(excess))]
         tcp = None
         for row, fid in frames:
             fe = sr.frame(fid)
@@ -219,12 +234,18 @@ class CycleFunctions:
         ddx = JT.T @ u + drift
         dxn = dx_in + Ts * ddx
         adm_out = admittance_limit(adm_in, dxn[:3], plan[:3]) if compliance else adm_in
+        q_ref, dq_ref, tau_ff = q + Ts * dq + 0.5 * Ts * Ts * u, dq + Ts * u, M_in @ u + h_in + tauc
+        # the postcondition (runtime/safety.py): finite, and within the robot's limits
+        limit_excess = ca.mmax(ca.vertcat(
+            q_ref - ca.DM(robot.q_max), ca.DM(robot.q_min) - q_ref,
+            ca.fabs(dq_ref) - ca.DM(robot.dq_max), ca.fabs(tau_ff) - ca.DM(robot.tau_max),
+        ))  # fmt: skip
+        post = ca.vertcat(ca.sum1(q_ref) + ca.sum1(dq_ref) + ca.sum1(tau_ff), limit_excess)
         output = ca.Function(
             "cycle_output",
             [q, dq, u, M_in, h_in, tauc, JT, drift, dx_in, adm_in, plan],
-            [q + Ts * dq + 0.5 * Ts * Ts * u, dq + Ts * u, M_in @ u + h_in + tauc, ddx, dxn,
-             adm_out],
-        )  # fmt: skip
+            [q_ref, dq_ref, tau_ff, ddx, dxn, adm_out, post],
+        )
         return [sense, reference, output], len(outs)
 
     def warm_up(self) -> None:
@@ -249,14 +270,16 @@ class CycleFunctions:
         self.ddx[:] = 0.0
 
     def sense(self, tau_valid: bool) -> bool:
-        """Step 1 at :attr:`q`, :attr:`dq`, :attr:`tau`; False if a measurement is not finite.
+        """Step 1 at :attr:`q`, :attr:`dq`, :attr:`tau`; False if a measurement is not finite
+        or outside the plausible envelope (:mod:`~reactive_dsl.runtime.safety`).
 
         The observer's new state is kept by :meth:`commit`; until then :meth:`sense` may run
         again (after :attr:`R_goal` changed) with the same result for it.
         """
         self._flags[1] = 1.0 if tau_valid else 0.0
         self._sense.trigger()
-        return math.isfinite(self.check[0])
+        c = self.check
+        return math.isfinite(c[0]) and c[1] <= 0.0
 
     def commit(self) -> None:
         """Keep the observer's state of the last :meth:`sense`."""

@@ -20,6 +20,7 @@ from reactive_dsl.control.otg import TaskOTG
 from reactive_dsl.errors import TaskRuntimeError
 from reactive_dsl.language.defaults import APPROACH_HEIGHT_M
 from reactive_dsl.runtime.cycle import TASK_DIM, CycleFunctions
+from reactive_dsl.runtime.safety import LATE_CALL_TS, SafetyGuard, as_vector, time_fault
 
 LIFT_HEIGHT_M = 0.06  # `grasp` lifts the object by this much
 GRIPPER_CLOSE_S = 0.6  # time given to the gripper to close before lifting
@@ -62,12 +63,23 @@ class Measurements:
 
 @dataclass
 class Status:
-    """Where the task is: ``phase`` while running; ``outcome`` (DESIGN.md) once ``done``."""
+    """Where the task is: ``phase`` while running; ``outcome`` (DESIGN.md) once ``done``.
+
+    Attributes:
+        fault: Why the command is a braking command (a code of
+            :data:`~reactive_dsl.runtime.safety.FAULTS`; ``outcome`` is then ``"fault"`` and
+            ``message`` says what was wrong), or None. Latched until ``reset()``.
+        late_calls: Calls more than 1.5 periods after the previous one (tolerated up to 4.5).
+        clipped_cycles: Cycles whose finite command was clipped into the robot's limits.
+    """
 
     phase: str = "start"
     done: bool = False
     outcome: str | None = None
     message: str = ""
+    fault: str | None = None
+    late_calls: int = 0
+    clipped_cycles: int = 0
 
 
 @dataclass
@@ -137,6 +149,11 @@ class Interpreter:
         self._write_constants()
         self.command = Command(np.zeros(n), np.zeros(n), np.zeros(n))
         self.status = self.command.status
+        cmd_arrays = (self.command.q_ref, self.command.dq_ref, self.command.tau_ff)
+        #: Measurement checks, the command's postcondition and the braking command.
+        self.guard = SafetyGuard(robot, self.Ts, cmd_arrays)
+        self._t_prev: float | None = None
+        self._commanded = False  # a command has been written since the last reset
         #: Kinematics, dynamics, observer, admittance and eq. (1) as compiled functions.
         self.cycle = cy = CycleFunctions(
             robot,
@@ -147,7 +164,7 @@ class Interpreter:
             tc.slices,
             (self.otg.x_next, self.otg.dx_next),
             tc.qp.result.u,
-            (self.command.q_ref, self.command.dq_ref, self.command.tau_ff),
+            cmd_arrays,
             tc.compliance,
             tc.options.jit,
         )
@@ -204,6 +221,10 @@ class Interpreter:
         self._stop_set = False
         self.status.phase, self.status.done, self.status.outcome = "start", False, None
         self.status.message = ""
+        self.status.fault = None
+        self.status.late_calls = self.status.clipped_cycles = 0
+        self._t_prev = None
+        self._commanded = False
         self.ddx[:] = 0.0
         self._have_object = False
         self._gripper = 0.0
@@ -356,6 +377,16 @@ class Interpreter:
     ) -> Command:
         """One control cycle (Algorithm 1). Returns the command (overwritten next call).
 
+        Never raises on bad input and never returns an unsafe command (``docs/embedding.md``):
+        ``q_ref``, ``dq_ref`` and ``tau_ff`` are finite and within the robot's limits every
+        cycle. Measurements of the wrong shape, non-finite or implausible ones (a joint more
+        than 0.05 rad past a limit, a velocity beyond 2 x its limit, a torque beyond 2 x its
+        limit), a non-finite or decreasing ``t``, or a call more than 4.5 periods after the
+        previous one are a *fault*: the command is a braking command inside the joint
+        invariant set (3), ``status.outcome`` is ``"fault"``, ``status.fault`` names it, and
+        every later call brakes until :meth:`reset`. A call up to 3 periods late runs normally
+        (counted in ``status.late_calls``); a repeated ``t`` is a normal call.
+
         Args:
             q: measured joint positions (n,), rad.
             dq: measured joint velocities (n,), rad/s.
@@ -364,23 +395,49 @@ class Interpreter:
         """
         t_start = _perf()
         cy = self.cycle
-        cy.q[:] = q
-        cy.dq[:] = dq
+        st = self.status
+        n = self.n
+        qv, dqv = as_vector(q, n), as_vector(dq, n)
         tau = measurements.tau if measurements is not None else None
-        if tau is not None:
-            cy.tau[:] = tau
-        if not cy.sense(tau is not None):
-            raise TaskRuntimeError("non-finite measurement (joint positions, velocities, torques)")
+        tauv = None if tau is None else as_vector(tau, n)
+        if qv is None or dqv is None or (tau is not None and tauv is None):
+            nm, a = ("q", q) if qv is None else ("dq", dq) if dqv is None else ("tau", tau)
+            shape = getattr(a, "shape", None)
+            got = f"shape {tuple(shape)}" if shape is not None else f"a {type(a).__name__}"
+            return self._fault(
+                "measurement_shape", f"measured {nm} must have shape ({n},), got {got}", qv, dqv
+            )
+        if st.fault is not None:  # latched: keep braking
+            return self._fault(st.fault, st.message, qv, dqv)
+        tf = time_fault(t, self._t_prev, self.Ts)
+        if tf is not None:
+            return self._fault(*tf, qv, dqv)
+        t = float(t)
+        if self._t_prev is not None and t - self._t_prev > LATE_CALL_TS * self.Ts:
+            st.late_calls += 1
+        if measurements is not None and measurements.target_valid:
+            why = self.guard.target_fault(
+                measurements.target_position, measurements.target_velocity
+            )
+            if why is not None:
+                return self._fault("target_measurement", why, qv, dqv)
+        cy.q[:] = qv
+        cy.dq[:] = dqv
+        if tauv is not None:
+            cy.tau[:] = tauv
+        if not cy.sense(tauv is not None):
+            code, message = self.guard.diagnose(qv, dqv, tauv)
+            return self._fault(code, message, qv, dqv)
+        self._t_prev = t
         r = self.robot
         i = self.i_tcp
         pos = r.pos[i]
-        st = self.status
         if not self._started:
             self._started = True
             self._t0 = self._best_t = self._phase_t = t
             self._best_err = np.inf
             self._set_goal_orientation(r.rot[i])
-            cy.sense(tau is not None)  # the task's rotation is relative to the goal orientation
+            cy.sense(tauv is not None)  # the task's rotation is relative to the goal orientation
             st.phase = {"reach": "reach", "grasp": "pregrasp", "track": "track"}[self.action]
         cy.commit()
         t_kin = _perf()
@@ -438,6 +495,18 @@ class Interpreter:
         cy.output()
         cmd = self.command
         cmd.gripper = self._gripper
+        post = cy.out_check
+        if not math.isfinite(post[0]):
+            return self._fault(
+                "command_not_finite",
+                f"the controller computed a non-finite command in phase `{st.phase}`",
+                qv,
+                dqv,
+            )
+        if post[1] > 0.0:  # finite, a rounding error or a torque past a limit: clip it
+            self.guard.clip()
+            st.clipped_cycles += 1
+        self._commanded = True
         t_end = _perf()
         tm = self.timings
         tm[0] = t_kin - t_start
@@ -447,6 +516,26 @@ class Interpreter:
         tm[4] = res.t_stage2_ns
         tm[5] = t_end - t_start
         return cmd
+
+    def _fault(self, code: str, message: str, q, dq) -> Command:
+        """Latch fault ``code`` and return the braking command (``runtime/safety.py``)."""
+        t0 = _perf()
+        st = self.status
+        if st.fault is None:
+            st.fault = code
+            self._finish("fault", message)
+        g = self.guard
+        if g.usable_state(q, dq):  # q, dq: validated (n,) arrays or None
+            g.brake(q, dq)
+        elif self._commanded:
+            g.brake(None, None)  # from the last command
+        else:  # no command yet and no usable state: from home, at rest
+            g.brake(g.q_home, np.zeros(self.n))
+        self._commanded = True
+        self.command.gripper = self._gripper
+        self.timings[:] = 0.0
+        self.timings[5] = _perf() - t0
+        return self.command
 
     def _scale_speed(self) -> None:
         """Ruckig's per-axis speed bounds and synchronisation for this cycle.

@@ -148,9 +148,10 @@ def run_program(
         if m.target_valid and m.target_position is not None:
             cols["target_est"][k] = m.target_position
         cols["timings_ns"][k] = interp.timings
-        cols["status"][k] = STATUS_CODE[res.status]
-        cols["slack"][k] = res.slack
-        tc.qp.active_rows(cols["active"][k], ACTIVE_TOL)
+        if res is not None:  # None: the first call was a fault (a braking command)
+            cols["status"][k] = STATUS_CODE[res.status]
+            cols["slack"][k] = res.slack
+            tc.qp.active_rows(cols["active"][k], ACTIVE_TOL)
         cols["phase"][k] = PHASES.index(cmd.status.phase)
         cols["gripper"][k] = cmd.gripper
         if interp.force_estimate is not None:

@@ -13,7 +13,6 @@ import pytest
 from reactive_dsl.compile import CompileOptions
 from reactive_dsl.control import jit
 from reactive_dsl.control.observer import MomentumObserver
-from reactive_dsl.errors import TaskRuntimeError
 from reactive_dsl.language import parse
 from reactive_dsl.robot import Robot
 from reactive_dsl.runtime import Interpreter, Measurements
@@ -72,7 +71,7 @@ def test_fused_observer_matches_the_pinocchio_observer(robot: Robot) -> None:
     assert during[1] < -5.0
 
 
-def test_non_finite_torque_raises_and_keeps_the_observer(robot: Robot) -> None:
+def test_non_finite_torque_is_a_fault_and_keeps_the_observer(robot: Robot) -> None:
     ctrl = Interpreter(parse(PROGRAM), robot, CompileOptions(jit="off"))
     sim = Sim()
     meas = sim.reset()
@@ -83,11 +82,11 @@ def test_non_finite_torque_raises_and_keeps_the_observer(robot: Robot) -> None:
         meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
     state = ctrl.cycle.obs.copy()
     m.tau = np.full(robot.n, np.nan)
-    with pytest.raises(TaskRuntimeError, match="non-finite"):
-        ctrl.step(meas.q, meas.dq, m, meas.t)
+    cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
+    assert cmd.status.fault == "measurement_not_finite"
+    assert "tau" in cmd.status.message and cmd.status.outcome == "fault"
     assert np.array_equal(ctrl.cycle.obs, state)
-    with pytest.raises(TaskRuntimeError, match="non-finite"):
-        ctrl.step(np.full(robot.n, np.inf), meas.dq, Measurements(), meas.t)
+    assert np.all(np.isfinite(cmd.tau_ff))
 
 
 def test_step_leaves_pinocchios_numbers_in_the_robot_and_the_qp(robot: Robot) -> None:
