@@ -7,7 +7,11 @@ is no import cycle. Exit codes are in DESIGN.md and :mod:`reactive_dsl.cli.commo
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
+import traceback
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -16,10 +20,13 @@ from rich.text import Text
 from reactive_dsl import __version__
 from reactive_dsl.cli import bench, check, explain, fmt, lint, reproduce, run
 from reactive_dsl.cli.common import (
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
     EXIT_OK,
     check_source,
     decode_source,
     read_source,
+    stderr,
     stdout,
 )
 
@@ -59,11 +66,41 @@ app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("bench")(bench.bench_cmd)
 
 
+def save_traceback(exc: BaseException) -> Path | None:
+    """Write ``exc``'s traceback to a new file in the system's temporary folder; its path."""
+    text = "".join(traceback.format_exception(exc))
+    header = f"rtask {__version__}\nargv: {sys.argv!r}\n\n"
+    try:
+        fd, name = tempfile.mkstemp(prefix="rtask-crash-", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8", errors="backslashreplace") as f:
+            f.write(header + text)
+    except OSError:
+        return None
+    return Path(name)
+
+
 def main() -> None:
-    """Entry point of the ``rtask`` script."""
+    """Entry point of the ``rtask`` script.
+
+    The last resort: an exception no command handled is a bug; it becomes exit 3 with one
+    line and the path of a file holding the traceback (DESIGN.md), never a traceback on the
+    terminal. SIGINT outside a run's own handling exits 130.
+    """
     # Program text may hold any character; a terminal that cannot show one gets an escape,
     # not a traceback.
     for stream in (sys.stdout, sys.stderr):
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="backslashreplace")
-    app()
+    try:
+        app()  # typer exits itself: usage errors 2, a command's exit code, SIGINT 130
+    except SystemExit:
+        raise
+    except KeyboardInterrupt:  # outside typer's own handling (while it starts up)
+        stderr.print(Text("interrupted", style="yellow"))
+        sys.exit(EXIT_INTERRUPTED)
+    except Exception as e:
+        path = save_traceback(e)
+        where = f"; traceback saved to {path}" if path else ""
+        what = f"{type(e).__name__}: {e}".splitlines()[0][:300]
+        stderr.print(Text(f"internal error: {what}{where}", style="bold red"))
+        sys.exit(EXIT_INTERNAL)

@@ -10,6 +10,7 @@ from rich.table import Table
 from rich.text import Text
 
 from reactive_dsl.cli.common import EXIT_OK, stderr, stdout
+from reactive_dsl.jsonio import write_json
 
 
 def bench_cmd(
@@ -19,7 +20,6 @@ def bench_cmd(
     quick: Annotated[bool, typer.Option("--quick", help="Fewer cycles (a smoke run).")] = False,
 ) -> None:
     """Time the controller step, its parts, mink beside it, scaling and real-time factors."""
-    import json
 
     from reactive_dsl.bench import run_bench
 
@@ -65,6 +65,6 @@ def bench_cmd(
     t.add_row("bytes allocated per step", f"{r['alloc_bytes_per_step']:.0f}", "", "")
     stdout.print(t)
     if out is not None:
-        out.write_text(json.dumps(r, indent=2) + "\n")
+        write_json(out, r)
         stdout.print(Text(f"wrote {out}"))
     raise typer.Exit(EXIT_OK)

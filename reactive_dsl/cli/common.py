@@ -2,13 +2,14 @@
 and the ``--robot`` options.
 
 Exit codes (DESIGN.md): 0 ok; 1 the task ran and failed, lint found errors, or ``fmt --check``
-found a file to reformat; 2 bad input (syntax, type, usage, unreadable file).
+found a file to reformat; 2 bad input (syntax, type, usage, unreadable file, found before
+anything runs); 3 an internal error (one line and the path of a saved traceback); 130
+interrupted (SIGINT).
 """
 
 from __future__ import annotations
 
 import errno
-import json
 import sys
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -20,11 +21,14 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn
 from rich.text import Text
 
+from reactive_dsl.jsonio import dumps
 from reactive_dsl.language import Diagnostic, Program, Span, check
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 3
+EXIT_INTERRUPTED = 130
 
 #: Name shown for a program read from standard input.
 STDIN_NAME = "<stdin>"
@@ -108,7 +112,7 @@ def print_diagnostics(results: list[tuple[Source, list[Diagnostic]]], fmt: Outpu
         # Exactly the contract's keys (DESIGN.md): tools parse this; the file order is the
         # order of the arguments.
         items = [d.to_dict() for _, diagnostics in results for d in diagnostics]
-        sys.stdout.write(json.dumps({"diagnostics": items}, indent=2) + "\n")
+        sys.stdout.write(dumps({"diagnostics": items}, indent=2) + "\n")
         return
     errors = warnings = 0
     for src, diagnostics in results:
@@ -181,8 +185,14 @@ class Perception(StrEnum):
     truth = "truth"
 
 
-def write_report_files(program, cfg, result, out: Path, video: bool) -> None:
-    """Figures and the replay video, after the run (they never touch the controller's timing)."""
+def write_report_files(
+    program, cfg, result, out: Path, video: bool, shown: Path | None = None
+) -> None:
+    """Figures and the replay video, after the run (they never touch the controller's timing).
+
+    ``shown`` is the folder named in the messages (the final ``--out`` when ``out`` is the
+    staging folder that will be renamed to it).
+    """
     from reactive_dsl.report import write_report
 
     columns = (TextColumn("[bold]writing {task.description}"), BarColumn())
@@ -193,8 +203,10 @@ def write_report_files(program, cfg, result, out: Path, video: bool) -> None:
             bar.update(task, description=what, completed=done, total=total)
 
         files = write_report(program, cfg, result, out, video=video, progress=progress)
-    stdout.print(Text(f"wrote {len(files.plots)} figures to {out / 'plots'}"))
+    shown = out if shown is None else shown
+    stdout.print(Text(f"wrote {len(files.plots)} figures to {shown / 'plots'}"))
     if files.video is not None:
-        stdout.print(Text(f"wrote {files.video.path} ({files.video.frames} frames)"))
+        video_path = shown / Path(files.video.path).relative_to(out)
+        stdout.print(Text(f"wrote {video_path} ({files.video.frames} frames)"))
     elif files.video_error is not None:
         stderr.print(Text(f"video: not rendered: {files.video_error}", style="yellow"))

@@ -24,13 +24,14 @@ from reactive_dsl.cli.common import (
     RobotOpt,
     TcpOpt,
     check_source,
-    choose,
     print_diagnostics,
     read_source,
     stderr,
     stdout,
 )
+from reactive_dsl.cli.preflight import lint_blocks, robot_or_exit
 from reactive_dsl.errors import ReactiveDSLError
+from reactive_dsl.jsonio import dumps
 
 
 def _fail(message: str) -> typer.Exit:
@@ -238,19 +239,20 @@ def explain_cmd(
         summary = path.parent / "summary.json"
         if summary.is_file():  # compile as the run did (`--no-robust` keeps the same rows)
             try:
-                robust = bool(json.loads(summary.read_text()).get("robust"))
-            except (OSError, ValueError):
+                recorded = json.loads(summary.read_text(encoding="utf-8"))
+                robust = bool(recorded.get("robust")) if isinstance(recorded, dict) else None
+            except (OSError, ValueError):  # UnicodeDecodeError is a ValueError
                 robust = None
+    choice = robot_or_exit(robot, tcp, elbow, camera)
+    lint_blocks(src, program, choice, ignore_lint=True)  # names the scene does not have
     try:
-        tc = compile_program(
-            program, choose(robot, tcp, elbow, camera).robot, CompileOptions(robust=robust)
-        )
+        tc = compile_program(program, choice.robot, CompileOptions(robust=robust))
     except ReactiveDSLError as e:
         raise _fail(str(e)) from None
     if data is None:
         info = explain_program(program, tc)
         if fmt is OutputFormat.json:
-            sys.stdout.write(json.dumps(info, indent=2, ensure_ascii=False) + "\n")
+            sys.stdout.write(dumps(info, indent=2, ensure_ascii=False) + "\n")
         else:
             print_program(info)
         raise typer.Exit(EXIT_OK)
@@ -262,7 +264,7 @@ def explain_cmd(
     except IndexError as e:
         raise _fail(str(e)) from None
     if fmt is OutputFormat.json:
-        sys.stdout.write(json.dumps(info, indent=2, ensure_ascii=False) + "\n")
+        sys.stdout.write(dumps(info, indent=2, ensure_ascii=False) + "\n")
     else:
         print_cycle(info)
     raise typer.Exit(EXIT_OK)

@@ -15,12 +15,23 @@ from reactive_dsl.cli.common import (
     EXIT_OK,
     OutputFormat,
     Perception,
+    Source,
     check_source,
+    fail,
     print_diagnostics,
     read_source,
     stderr,
     stdout,
-    write_report_files,
+)
+from reactive_dsl.cli.preflight import (
+    EXIT_INTERRUPTED,
+    check_duration,
+    commit_or_exit,
+    lint_blocks,
+    prepare_out,
+    robot_or_exit,
+    scenario_or_exit,
+    write_files,
 )
 from reactive_dsl.errors import ReactiveDSLError
 
@@ -48,27 +59,34 @@ def reproduce_cmd(
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render videos.")] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace a non-empty --out folder.")
+    ] = False,
+    ignore_lint: Annotated[
+        bool, typer.Option("--ignore-lint", help="Run a --program even if lint finds errors.")
+    ] = False,
 ) -> None:
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 
     Exit 0 when the robust run keeps the target in the image and the walls hold, 1 otherwise.
     """
     from reactive_dsl.language import check
-    from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+    from reactive_dsl.runtime.run import RunConfig, run_program
 
     if file is None:
-        program, diagnostics = check(CASE_STUDY_PROGRAM, "case_study.task")
-        src_name = "case_study.task"
+        src = Source("case_study.task", CASE_STUDY_PROGRAM)
+        program, diagnostics = check(CASE_STUDY_PROGRAM, src.name)
     else:
         src = read_source(file)
         program, diagnostics = check_source(src)
-        src_name = src.name
-        if program is None:
-            print_diagnostics([(src, diagnostics)], OutputFormat.text)
-            raise typer.Exit(EXIT_BAD_INPUT)
-    if duration is not None and not duration > 0:
-        stderr.print(Text("error: --duration must be positive", style="bold red"))
+    if program is None:
+        print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
+    choice = robot_or_exit(None, None, None, None)
+    lint_blocks(src, program, choice, ignore_lint)
+    check_duration(duration, program.instruction.timeout_s)
+    scenario_or_exit(scenario)
+    staged = prepare_out(out, force) if out is not None else None
     runs = {}
     try:
         for label, robust in (("robust", True), ("nominal", False)):
@@ -76,15 +94,31 @@ def reproduce_cmd(
                 scenario=scenario, robust=robust, seed=seed, duration=duration,
                 perception=perception.value,
             )  # fmt: skip
-            with stderr.status(f"running {src_name} ({label}, scenario {scenario})..."):
+            with stderr.status(f"running {src.name} ({label}, scenario {scenario})..."):
                 result = run_program(program, cfg)
             runs[label] = result
-            if out is not None:
-                write_outputs(result, out / label)
-                write_report_files(program, cfg, result, out / label, video=not no_video)
+            if staged is not None:
+                folder = staged.staging / label
+                write_files(program, cfg, result, folder, not no_video, staged.final / label)
+            if result.summary.interrupted:
+                break
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        if staged is not None:
+            staged.discard()
+        raise fail(str(e)) from None
+    except OSError as e:
+        if staged is not None:
+            staged.discard()
+        raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
+    if staged is not None:
+        commit_or_exit(staged)
+    if any(r.summary.interrupted for r in runs.values()):
+        stderr.print(Text("interrupted: the summaries cover what ran", style="yellow"))
+        raise typer.Exit(EXIT_INTERRUPTED)
     stdout.print(comparison_table(runs["robust"].summary, runs["nominal"].summary, scenario))
     r = runs["robust"].summary
     held = r.frames_target_outside == 0 and (

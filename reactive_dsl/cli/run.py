@@ -25,12 +25,20 @@ from reactive_dsl.cli.common import (
     RobotOpt,
     TcpOpt,
     check_source,
-    choose,
+    fail,
     print_diagnostics,
     read_source,
     stderr,
     stdout,
-    write_report_files,
+)
+from reactive_dsl.cli.preflight import (
+    EXIT_INTERRUPTED,
+    check_duration,
+    lint_blocks,
+    prepare_out,
+    robot_or_exit,
+    scenario_or_exit,
+    write_run,
 )
 from reactive_dsl.errors import ReactiveDSLError
 
@@ -71,6 +79,15 @@ def outcome_table(summary) -> Table:
     return t
 
 
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Replace a non-empty --out folder (an earlier run's).")
+]
+IgnoreLintOpt = Annotated[
+    bool,
+    typer.Option("--ignore-lint", help="Run even if lint finds errors (not unknown names)."),
+]
+
+
 def run_cmd(
     file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
     out: Annotated[
@@ -97,32 +114,33 @@ def run_cmd(
     elbow: ElbowOpt = None,
     camera: CameraOpt = None,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
+    force: ForceOpt = False,
+    ignore_lint: IgnoreLintOpt = False,
 ) -> None:
-    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
-    from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input,
+    130 interrupted)."""
+    from reactive_dsl.runtime.run import RunConfig, run_program
 
+    # one validation pass: nothing runs until every input is known to be usable
     src = read_source(file)
     program, diagnostics = check_source(src)
     if program is None:
         print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
-    try:
-        choice = choose(robot, tcp, elbow, camera)
-    except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+    choice = robot_or_exit(robot, tcp, elbow, camera)
     if choice.scene is None:
-        stderr.print(
-            Text(
-                f"error: {choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and "
-                "explain take a URDF; a real arm runs it through the embedding API)",
-                style="bold red",
-            )
+        raise fail(
+            f"{choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and explain "
+            "take a URDF; a real arm runs it through the embedding API)"
         )
-        raise typer.Exit(EXIT_BAD_INPUT)
-    if duration is not None and not duration > 0:
-        stderr.print(Text("error: --duration must be positive", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT)
+    lint_blocks(src, program, choice, ignore_lint)
+    check_duration(duration, program.instruction.timeout_s)
+    scenario_or_exit(scenario)
+    staged = prepare_out(out, force) if out is not None else None
+    if staged is not None:
+        from reactive_dsl.sim import set_mujoco_log
+
+        set_mujoco_log(staged.staging / "mujoco.log")  # only written if MuJoCo warns
     cfg = RunConfig(
         scenario=scenario,
         robust=False if no_robust else None,
@@ -149,12 +167,18 @@ def run_cmd(
 
             result = run_program(program, cfg, robot=choice.robot, progress=progress)
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        if staged is not None:
+            staged.discard()
+        raise fail(str(e)) from None
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
     summary = result.summary
     stdout.print(outcome_table(summary))
-    if out is not None:
-        write_outputs(result, out)
-        stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
-        write_report_files(program, cfg, result, out, video=not no_video)
+    if staged is not None:
+        write_run(program, cfg, result, staged, video=not no_video)
+    if summary.interrupted:
+        stderr.print(Text("interrupted: the summary covers what ran", style="yellow"))
+        raise typer.Exit(EXIT_INTERRUPTED)
     raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)

@@ -14,6 +14,7 @@ from reactive_dsl.lint.rules import (
     start_violates_wall,
     target_behind_wall,
     target_below_table,
+    target_not_sphere,
     target_out_of_reach,
     tolerance_unresolvable,
     track_fixed_point,
@@ -38,4 +39,5 @@ RULES: tuple[Rule, ...] = (
     unknown_object.RULE,
     no_camera.RULE,
     unknown_frame.RULE,
+    target_not_sphere.RULE,
 )

@@ -8,7 +8,6 @@ read from the simulator.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from reactive_dsl.compile import CompileOptions
+from reactive_dsl.jsonio import write_json
 from reactive_dsl.runtime.interpreter import Interpreter, Measurements
 from reactive_dsl.runtime.summary import RelaxedRows, Stats, Summary
 from reactive_dsl.runtime.trace import PHASES, Trace
@@ -124,79 +124,87 @@ def run_program(
     done_at = None
     wall_time = time.perf_counter()
     cols = trace.cols
-    while trace.k < capacity - 1:
-        t = meas.t
-        if perception is not None:
-            perception.update(t, m)
-        m.tau = meas.tau
-        m.gripper = meas.gripper
-        cmd = interp.step(meas.q, meas.dq, m, t)
-        k = trace.k
-        res = interp.last_result
-        cols["t"][k] = t
-        cols["q"][k] = meas.q
-        cols["dq"][k] = meas.dq
-        cols["tau"][k] = meas.tau
-        cols["q_ref"][k] = cmd.q_ref
-        cols["dq_ref"][k] = cmd.dq_ref
-        cols["tau_ff"][k] = cmd.tau_ff
-        cols["u"][k] = interp.u
-        cols["x"][k] = interp.x
-        cols["x_ref"][k] = interp.x_ref
-        cols["dx_ref"][k] = interp.dx_ref
-        cols["goal"][k] = interp.goal_position
-        if m.target_valid and m.target_position is not None:
-            cols["target_est"][k] = m.target_position
-        cols["timings_ns"][k] = interp.timings
-        if res is not None:  # None: the first call was a fault (a braking command)
-            cols["status"][k] = STATUS_CODE[res.status]
-            cols["slack"][k] = res.slack
-            tc.qp.active_rows(cols["active"][k], ACTIVE_TOL)
-        cols["phase"][k] = PHASES.index(cmd.status.phase)
-        cols["gripper"][k] = cmd.gripper
-        if interp.force_estimate is not None:
-            cols["force_est"][k] = interp.force_estimate
-        # ground truth from the simulator
-        tcp = sim.site_position("tcp")
-        cols["tcp_true"][k] = tcp
-        cols["elbow_true"][k] = sim.site_position("elbow")
-        if target_name is not None:
-            obj = sim.body_position(target_name)
-            cols["object_true"][k] = obj
-        for j, (body, axis, sign, value) in enumerate(walls):
-            cols["wall_margin"][k, j] = sign * (sim.site_position(body)[axis] - value)
-        if cam_spec is not None and target_name is not None:
-            cam_pos, cam_rot = sim.camera_pose()
-            c = cam_rot.T @ (obj - cam_pos)
-            if c[2] > 1e-6:
-                fu = cam_spec.focal_px * c[0] / c[2] + cam_spec.cu
-                fv = cam_spec.focal_px * c[1] / c[2] + cam_spec.cv
-                cols["feature_true"][k] = (fu, fv)
-                cols["feature_margin"][k] = min(
-                    fu, cam_spec.width - 1 - fu, fv, cam_spec.height - 1 - fv
-                )
-            else:
-                cols["feature_margin"][k] = -np.inf
-        if kv_slice is not None:
-            cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
-        cols["push"][k] = sim.push_force()
-        trace.k += 1
-        if cmd.status.done and done_at is None:
-            done_at = t
-        if done_at is not None and t - done_at >= SETTLE_AFTER_DONE_S:
-            break
-        if progress is not None and k % 50 == 0:
-            progress(t, duration)
-        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    interrupted = False
+    try:
+        while trace.k < capacity - 1:
+            t = meas.t
+            if perception is not None:
+                perception.update(t, m)
+            m.tau = meas.tau
+            m.gripper = meas.gripper
+            cmd = interp.step(meas.q, meas.dq, m, t)
+            k = trace.k
+            res = interp.last_result
+            cols["t"][k] = t
+            cols["q"][k] = meas.q
+            cols["dq"][k] = meas.dq
+            cols["tau"][k] = meas.tau
+            cols["q_ref"][k] = cmd.q_ref
+            cols["dq_ref"][k] = cmd.dq_ref
+            cols["tau_ff"][k] = cmd.tau_ff
+            cols["u"][k] = interp.u
+            cols["x"][k] = interp.x
+            cols["x_ref"][k] = interp.x_ref
+            cols["dx_ref"][k] = interp.dx_ref
+            cols["goal"][k] = interp.goal_position
+            if m.target_valid and m.target_position is not None:
+                cols["target_est"][k] = m.target_position
+            cols["timings_ns"][k] = interp.timings
+            if res is not None:  # None: the first call was a fault (a braking command)
+                cols["status"][k] = STATUS_CODE[res.status]
+                cols["slack"][k] = res.slack
+                tc.qp.active_rows(cols["active"][k], ACTIVE_TOL)
+            cols["phase"][k] = PHASES.index(cmd.status.phase)
+            cols["gripper"][k] = cmd.gripper
+            if interp.force_estimate is not None:
+                cols["force_est"][k] = interp.force_estimate
+            # ground truth from the simulator
+            tcp = sim.site_position("tcp")
+            cols["tcp_true"][k] = tcp
+            cols["elbow_true"][k] = sim.site_position("elbow")
+            if target_name is not None:
+                obj = sim.body_position(target_name)
+                cols["object_true"][k] = obj
+            for j, (body, axis, sign, value) in enumerate(walls):
+                cols["wall_margin"][k, j] = sign * (sim.site_position(body)[axis] - value)
+            if cam_spec is not None and target_name is not None:
+                cam_pos, cam_rot = sim.camera_pose()
+                c = cam_rot.T @ (obj - cam_pos)
+                if c[2] > 1e-6:
+                    fu = cam_spec.focal_px * c[0] / c[2] + cam_spec.cu
+                    fv = cam_spec.focal_px * c[1] / c[2] + cam_spec.cv
+                    cols["feature_true"][k] = (fu, fv)
+                    cols["feature_margin"][k] = min(
+                        fu, cam_spec.width - 1 - fu, fv, cam_spec.height - 1 - fv
+                    )
+                else:
+                    cols["feature_margin"][k] = -np.inf
+            if kv_slice is not None:
+                cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
+            cols["push"][k] = sim.push_force()
+            trace.k += 1
+            if cmd.status.done and done_at is None:
+                done_at = t
+            if done_at is not None and t - done_at >= SETTLE_AFTER_DONE_S:
+                break
+            if progress is not None and k % 50 == 0:
+                progress(t, duration)
+            meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    except KeyboardInterrupt:  # SIGINT: stop, and summarise what ran
+        interrupted = True
     wall_time = time.perf_counter() - wall_time
     status = interp.status
-    if not status.done:
+    if interrupted and not status.done:
+        outcome, message = "interrupted", f"interrupted after {trace.k * sim.dt:.2f} s"
+    elif not status.done:
         outcome, message = "timeout", f"no outcome within the {duration:g} s run"
     else:
         outcome, message = status.outcome, status.message
     if outcome == "grasped" and target_name is not None and not sim.object_held(target_name):
         outcome, message = "fault", f"the gripper closed but `{target_name}` is not held"
     summary = summarise(trace, interp, sim, outcome, message, cfg, program, target_name is not None)
+    summary.interrupted = interrupted
+    summary.fault = status.fault
     meta = {"wall_time_s": wall_time}
     return RunResult(summary=summary, trace=trace, interpreter=interp, meta=meta)
 
@@ -298,10 +306,16 @@ def summarise(
     )
 
 
+def write_summary(summary: Summary, out: Path) -> None:
+    """``out/summary.json`` in strict JSON (non-finite numbers as null), replaced whole."""
+    write_json(out / "summary.json", summary.model_dump())
+
+
 def write_outputs(result: RunResult, out: Path) -> None:
-    """``summary.json`` and ``trace.npz`` into ``out`` (created)."""
+    """``summary.json`` (``complete`` as the summary says: false until the caller has written
+    everything) and ``trace.npz`` into ``out`` (created)."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(result.summary.model_dump(), indent=2) + "\n")
+    write_summary(result.summary, out)
     tc = result.interpreter.tc
     meta = {
         "row_names": np.array([lay.name for lay in tc.qp.blocks]),

@@ -65,3 +65,10 @@ class Summary(BaseModel):
     seed: int = 0
     relaxed: list[RelaxedRows] = []
     fallback_cycles: int = 0
+    #: False while the output folder is being written, or when the run was interrupted;
+    #: True once every file of the run is written (DESIGN.md).
+    complete: bool = False
+    #: The run was stopped by the user (SIGINT) before its outcome or its duration.
+    interrupted: bool = False
+    #: Why the controller braked, when the outcome is `fault` (runtime/safety.py codes).
+    fault: str | None = None

@@ -4,6 +4,7 @@
 and returns what a real arm measures (see ``docs/robot.md``).
 """
 
+from reactive_dsl.sim.log import set_mujoco_log
 from reactive_dsl.sim.scenario import (
     Push,
     Scenario,
@@ -24,4 +25,7 @@ __all__ = [
     "builtin_scenarios",
     "load_scenario",
     "parse_scenario",
+    "set_mujoco_log",
 ]
+
+set_mujoco_log(None)  # never MUJOCO_LOG.TXT in the user's current folder

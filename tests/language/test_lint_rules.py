@@ -15,7 +15,7 @@ from reactive_dsl.robot import SCENE_PATH, Robot
 from reactive_dsl.robot.facts import SceneFacts, scene_facts
 
 #: Rules whose bad examples need another robot than the bundled one.
-NEEDS_OTHER_ROBOT = {"L314"}
+NEEDS_OTHER_ROBOT = {"L314", "L316"}
 
 
 @cache
@@ -85,3 +85,20 @@ def test_wall_rules_stay_fast_on_many_walls() -> None:
     found = lint(program)
     assert time.perf_counter() - start < 0.05
     assert len(found) == 101
+
+
+def test_target_without_a_sphere_geom_is_an_error() -> None:
+    import numpy as np
+
+    from reactive_dsl.robot.facts import SceneObject
+
+    base = scene_facts()
+    crate = SceneObject("crate", np.array([0.45, 0.35, 0.05]), None)
+    facts = dataclasses.replace(base, objects={**base.objects, "crate": crate})
+    found = lint(parse("grasp crate"), facts)
+    assert [d.code for d in found] == ["L316"]
+    assert found[0].severity == "error" and "`crate` has no sphere geom" in found[0].message
+    assert "`orange`" in found[0].hint
+    designated = dataclasses.replace(facts, designated_object="crate")
+    assert [d.code for d in lint(parse("reach object"), designated)] == ["L316"]
+    assert lint(parse("grasp orange"), facts) == []

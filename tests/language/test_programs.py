@@ -19,7 +19,8 @@ BAD = sorted((ROOT / "programs" / "bad").glob("*.task"))
 EXPECT = re.compile(rb"^# expect: ([EL]\d{3}) at (\d+):(\d+)\s*$")
 #: Codes whose example cannot sensibly be a file in the repository; tested in test_cli.py.
 #: L314 needs a robot without a camera (tested in test_lint_rules.py).
-NO_EXAMPLE_FILE = {"E110", "E112", "L314"}
+#: L316 needs a scene with an object that is not a sphere (tested in test_lint_rules.py).
+NO_EXAMPLE_FILE = {"E110", "E112", "L314", "L316"}
 
 
 def test_there_are_enough_programs() -> None:

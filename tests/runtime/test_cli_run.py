@@ -50,8 +50,13 @@ def test_case_study_with_the_camera(tmp_path: Path) -> None:
 
 
 def test_failed_task_exits_1(tmp_path: Path) -> None:
+    behind = "reach [0.5, 0.0, 0.3] wall y >= 0.2\n"  # L309: the target is behind the wall
+    res = _run("-", "--perception", "truth", "--duration", "3", "--out", str(tmp_path / "x"),
+               input=behind)  # fmt: skip
+    assert res.exit_code == 2 and "L309" in res.output, res.output  # lint stops it
+    assert not (tmp_path / "x").exists()
     res = _run("-", "--perception", "truth", "--duration", "3", "--out", str(tmp_path),
-               input="reach [0.5, 0.0, 0.3] wall y >= 0.2\n")  # fmt: skip
+               "--ignore-lint", input=behind)  # fmt: skip
     assert res.exit_code == 1, res.output
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["success"] is False and summary["outcome"] in ("infeasible", "timeout")
