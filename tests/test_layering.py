@@ -14,7 +14,10 @@ import pytest
 
 import reactive_dsl
 
-BASE = {"reactive_dsl", "reactive_dsl.errors", "reactive_dsl.jsonio", "reactive_dsl.resources"}
+BASE = {
+    "reactive_dsl", "reactive_dsl.errors", "reactive_dsl.jsonio", "reactive_dsl.resources",
+    "reactive_dsl.tomlio",
+}  # fmt: skip
 ALLOWED: dict[str, set[str]] = {
     "language": BASE,
     "lint": BASE | {"reactive_dsl.language"},

@@ -14,7 +14,6 @@ and finally the defaults ``tcp``, ``elbow``, ``camera``.
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,10 +22,11 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from reactive_dsl.errors import RobotModelError
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.model import Robot
+from reactive_dsl.tomlio import TomlError, read_toml
 
 
 class _Frames(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     tcp: str = "tcp"
     elbow: str = "elbow"
     camera: str | None = "camera"
@@ -61,16 +61,14 @@ def read_frames(path: Path) -> dict[str, str | None]:
     if not side.is_file():
         return _Frames().model_dump()
     try:
-        data = tomllib.loads(side.read_text(encoding="utf-8"))
+        data = read_toml(side)
         return _Sidecar.model_validate(data).frames.model_dump()
-    except tomllib.TOMLDecodeError as e:
-        raise RobotModelError(f"{side}: not valid TOML: {e}") from None
+    except TomlError as e:
+        raise RobotModelError(str(e)) from None
     except ValidationError as e:
         err = e.errors()[0]
         where = ".".join(str(x) for x in err["loc"])
         raise RobotModelError(f"{side}: field `{where}`: {err['msg']}") from None
-    except OSError as e:
-        raise RobotModelError(f"{side}: cannot read it: {e}") from None
 
 
 def choose_robot(

@@ -113,8 +113,13 @@ def _reach(robot: Robot, seed: int = 0) -> tuple[np.ndarray, float]:
     i = robot.frame_index("tcp")
     best = 0.0
     zero = np.zeros(robot.n)
+    # a continuous joint (no limits) covers every angle within one turn
+    bounded = np.isfinite(robot.q_min) & np.isfinite(robot.q_max)
+    bounded &= (robot.q_max - robot.q_min) < 1e3
+    lo = np.where(bounded, robot.q_min, -np.pi)
+    hi = np.where(bounded, robot.q_max, np.pi)
     for _ in range(REACH_SAMPLES):
-        q = rng.uniform(robot.q_min, robot.q_max)
+        q = rng.uniform(lo, hi)
         robot.update(q, zero)
         best = max(best, float(np.linalg.norm(robot.pos[i] - shoulder)))
     return shoulder.copy(), best

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from reactive_dsl.errors import RobotModelError
+from reactive_dsl.resources import check_model_files
 from reactive_dsl.robot.camera import CameraIntrinsics
 
 #: Defaults when a robot file does not state them (documented in docs/robot.md).
@@ -75,6 +76,7 @@ def load(path: str | os.PathLike[str], names: dict[str, str | None]) -> LoadedRo
         raise RobotModelError(f"{p}: robot file not found")
     if p.suffix.lower() == ".urdf":
         return _load_urdf(p, names)
+    check_model_files(p)  # includes and asset files confined to the model's folder
     return _load_mjcf(p, names)
 
 
@@ -183,6 +185,14 @@ def _load_mjcf(p: Path, names: dict[str, str | None]) -> LoadedRobot:
                 )
     if not arm:
         raise RobotModelError(f"{p}: no hinge or slide joint between the base and the tcp")
+    for j in arm:
+        lo, hi = (float(v) for v in mm.jnt_range[j])
+        finite = math.isfinite(lo) and math.isfinite(hi)  # MuJoCo unlimits a NaN range
+        if not finite or (mm.jnt_limited[j] and not lo < hi):
+            raise RobotModelError(
+                f"{p}: joint '{name_of(mujoco.mjtObj.mjOBJ_JOINT, j)}' has range=\"{lo:g} {hi:g}\";"
+                " a joint's range is two finite numbers, lower < upper (rad or m)"
+            )
     joint_name = {j: name_of(mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in range(mm.njnt)}
 
     xml = _subtree_xml(mm, md, root, frames, joint_name)

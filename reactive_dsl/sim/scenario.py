@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -34,14 +33,21 @@ from pydantic import (
 )
 
 from reactive_dsl.errors import ScenarioError
+from reactive_dsl.tomlio import TomlError, parse_toml, read_toml_text
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "scenarios"
+#: Largest push force accepted, N: a person pushes with well under 0.3 kN; 10 kN would break
+#: any arm, and a bound keeps every number the run reports finite.
+MAX_PUSH_N = 10_000.0
 
 
 class Push(BaseModel):
-    """One timed force on one body (world frame, applied at its centre of mass)."""
+    """One timed force on one body (world frame, applied at its centre of mass).
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    Strict types: numbers are TOML integers or floats (never booleans or strings).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     start_s: float = Field(ge=0.0, allow_inf_nan=False)
     duration_s: float = Field(gt=0.0, allow_inf_nan=False)
@@ -54,13 +60,20 @@ class Push(BaseModel):
     def _three_numbers(cls, v: Any) -> Any:
         if not isinstance(v, list | tuple) or len(v) != 3:
             raise ValueError("must be [fx, fy, fz]: three numbers, N, world frame")
-        return v
+        if any(isinstance(f, bool) or not isinstance(f, int | float) for f in v):
+            raise ValueError("must be [fx, fy, fz]: three numbers (not booleans or strings)")
+        return tuple(float(f) for f in v)
 
     @field_validator("force_N")
     @classmethod
     def _finite(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
         if not all(math.isfinite(f) for f in v):
             raise ValueError("must be finite")
+        if math.hypot(*v) > MAX_PUSH_N:
+            raise ValueError(
+                f"a push of {math.hypot(*v):.4g} N; at most {MAX_PUSH_N:g} N (a person pushes "
+                "with well under 300 N)"
+            )
         return v
 
     @field_validator("ramp_s")
@@ -89,11 +102,18 @@ class Push(BaseModel):
 class Scenario(BaseModel):
     """A named list of pushes."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     name: str = ""
     description: str = ""
     push: tuple[Push, ...] = ()
+
+    @field_validator("push", mode="before")
+    @classmethod
+    def _array_of_tables(cls, v: Any) -> Any:
+        if not isinstance(v, list | tuple):
+            raise ValueError("must be an array of [[push]] tables")
+        return tuple(v)
 
     # Where it was read from, for error messages about it (e.g. an unknown body in a scene).
     _source: str = PrivateAttr(default="<scenario>")
@@ -131,9 +151,9 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
             f"({', '.join(builtin_scenarios())})"
         )
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(f"{path}: cannot read scenario: {e}") from e
+        text = read_toml_text(path)
+    except TomlError as e:
+        raise ScenarioError(f"cannot read scenario: {e}") from None
     return parse_scenario(text, path, default_name=path.stem)
 
 
@@ -142,57 +162,73 @@ def parse_scenario(
 ) -> Scenario:
     """Validate scenario TOML ``text``; ``path`` only labels error messages."""
     try:
-        data: dict[str, Any] = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        # tomllib states the position only in the message: "... (at line 3, column 14)"
-        m = re.search(r"\(at line (\d+), column (\d+)\)", str(e))
-        where = f"{path}:{m[1]}:{m[2]}" if m else str(path)
-        msg = str(e)[: m.start()].strip() if m else str(e)
-        raise ScenarioError(f"{where}: invalid TOML: {msg}") from e
+        data: dict[str, Any] = parse_toml(text, path)
+    except TomlError as e:
+        raise ScenarioError(str(e)) from None
     data.setdefault("name", default_name)
+    index = _KeyLines(text)
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as e:
         err = e.errors()[0]
         loc = tuple(err["loc"])
-        line = _line_of(text, loc)
+        line = index.line_of(loc)
         field = ".".join(str(x) if not isinstance(x, int) else f"[{x}]" for x in loc)
         field = field.replace(".[", "[")
         where = f"{path}:{line}" if line else str(path)
         more = f" (and {len(e.errors()) - 1} more)" if len(e.errors()) > 1 else ""
         msg = err["msg"].removeprefix("Value error, ")
-        raise ScenarioError(f"{where}: field '{field or '<top>'}': {msg}{more}") from e
+        raise ScenarioError(f"{where}: field '{field or '<top>'}': {msg}{more}") from None
     scenario._source = str(path)
-    lines = text.splitlines()
-    for i in range(len(scenario.push)):
-        for key in Push.model_fields:
-            line = _line_of(text, ("push", i, key))
-            if line and re.match(rf"^\s*{key}\s*=", lines[line - 1]):
-                scenario._lines["push", i, key] = line
+    for (table, key), line in index.keys.items():
+        if table is not None and table < len(scenario.push):
+            scenario._lines["push", table, key] = line
     return scenario
 
 
-def _line_of(text: str, loc: tuple[Any, ...]) -> int | None:
-    """1-based line of the key named by a pydantic error location (tomllib keeps no lines)."""
-    lines = text.splitlines()
-    header = re.compile(r"^\s*\[")
-    start, end = 0, len(lines)
-    keys = list(loc)
-    if keys and keys[0] == "push" and len(keys) >= 2 and isinstance(keys[1], int):
-        tables = [i for i, ln in enumerate(lines) if re.match(r"^\s*\[\[\s*push\s*\]\]", ln)]
-        if keys[1] >= len(tables):
-            return None
-        start = tables[keys[1]] + 1
-        end = next((i for i in range(start, len(lines)) if header.match(lines[i])), len(lines))
-        keys = keys[2:]
-        if not keys:
-            return start  # the [[push]] header itself
-    else:
-        end = next((i for i in range(len(lines)) if header.match(lines[i])), len(lines))
-    if not keys or not isinstance(keys[0], str):
-        return start + 1 if start else None
-    key = re.compile(rf"^\s*{re.escape(keys[0])}\s*=")
-    for i in range(start, end):
-        if key.match(lines[i]):
-            return i + 1
-    return start if start else None
+class _KeyLines:
+    """Line numbers of the keys of a scenario file, found in one pass over its lines.
+
+    tomllib keeps no positions; a scan per looked-up key made loading quadratic in the
+    number of pushes (1,000 pushes took 37 s). ``keys`` maps ``(push index or None for the
+    top level, key)`` to a 1-based line; ``headers`` holds each ``[[push]]`` header's line.
+    """
+
+    _HEADER = re.compile(r"^\s*\[")
+    _PUSH = re.compile(r"^\s*\[\[\s*push\s*\]\]")
+    _KEY = re.compile(r"^\s*([A-Za-z0-9_-]+)\s*=")
+
+    def __init__(self, text: str) -> None:
+        self.keys: dict[tuple[int | None, str], int] = {}
+        self.headers: list[int] = []
+        table: int | None = None
+        other_table = False
+        #: Lines looked at (each exactly once: loading is linear in the file's size).
+        self.lines_scanned = 0
+        for i, line in enumerate(text.splitlines(), start=1):
+            self.lines_scanned += 1
+            if self._HEADER.match(line):
+                if self._PUSH.match(line):
+                    self.headers.append(i)
+                    table, other_table = len(self.headers) - 1, False
+                else:
+                    other_table = True
+                continue
+            if other_table:
+                continue
+            m = self._KEY.match(line)
+            if m:
+                self.keys.setdefault((table, m[1]), i)
+
+    def line_of(self, loc: tuple[Any, ...]) -> int | None:
+        """1-based line of the key at a pydantic error location, or None."""
+        keys = list(loc)
+        if len(keys) >= 2 and keys[0] == "push" and isinstance(keys[1], int):
+            if keys[1] >= len(self.headers):
+                return None
+            if len(keys) == 2 or not isinstance(keys[2], str):
+                return self.headers[keys[1]]
+            return self.keys.get((keys[1], keys[2]), self.headers[keys[1]])
+        if keys and isinstance(keys[0], str):
+            return self.keys.get((None, keys[0]))
+        return None

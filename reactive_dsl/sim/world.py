@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from reactive_dsl.errors import RenderError, RobotModelError, TaskRuntimeError
+from reactive_dsl.resources import check_model_files
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.sim.actuation import GRIPPER_ACTUATOR, ArmServos
 from reactive_dsl.sim.camera import (
@@ -117,6 +118,10 @@ class Sim:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
         self._mj = mujoco
+        try:
+            check_model_files(scene)  # includes confined to the scene's folder
+        except RobotModelError as e:
+            raise RobotModelError(f"cannot load the scene: {e}") from None
         try:
             m = mujoco.MjModel.from_xml_path(str(scene))
         except ValueError as e:
