@@ -89,3 +89,17 @@ def check_model_files(path: str | os.PathLike[str]) -> None:
                     visit(target, depth + 1, (*chain, target))
 
     visit(main, 0, (main.resolve(),))
+
+
+def examples_dir() -> Path:
+    """The bundled example programs: the package's ``examples/``, else the checkout's
+    ``programs/`` (the source they ship from)."""
+    for candidate in (_PKG / "examples", _PKG.parent / "programs"):
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError("the example programs are missing from the installation")
+
+
+def example_programs() -> dict[str, Path]:
+    """Every bundled example program by name (``case_study`` -> ``.../case_study.task``)."""
+    return {p.stem: p for p in sorted(examples_dir().glob("*.task"))}

@@ -139,6 +139,24 @@ def prepare_out(out: Path, force: bool) -> OutDir:
     return OutDir(final=out, staging=staging)
 
 
+def check_file_out(path: Path, option: str) -> None:
+    """An output file (``--rerun FILE``): not a folder, and its folder exists or can be made.
+
+    Raises:
+        typer.Exit: (2) it cannot be written.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise fail(f"{option} {path}: is a folder, not a file")
+    parent = path.absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise fail(f"{option} {path}: cannot create its folder: {e.strerror or e}") from None
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise fail(f"{option} {path}: its folder is not writable")
+
+
 def robot_or_exit(robot, tcp, elbow, camera):
     """:func:`~reactive_dsl.cli.common.choose`, with a bad robot as exit 2."""
     from reactive_dsl.cli.common import choose
@@ -217,6 +235,7 @@ __all__ = [
     "MAX_DURATION_S",
     "OutDir",
     "check_duration",
+    "check_file_out",
     "commit_or_exit",
     "lint_blocks",
     "prepare_out",

@@ -59,6 +59,27 @@ def reproduce_cmd(
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render videos.")] = False,
+    errors: Annotated[
+        str | None,
+        typer.Option(
+            "--errors", help="The world's errors: `none`, `within`, `beyond` or a TOML file."
+        ),
+    ] = None,
+    error_scale: Annotated[
+        float, typer.Option("--error-scale", help="Every error magnitude times this.")
+    ] = 1.0,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", help="Ray workers for --episodes (default: every core)."),
+    ] = None,
+    episodes: Annotated[
+        int | None,
+        typer.Option(
+            "--episodes",
+            help="Run N randomized episodes (push size, direction, timing drawn from --seed; "
+            "the same draws robust and not) and write OUT/stats.json and OUT/stats.png.",
+        ),
+    ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="Replace a non-empty --out folder.")
     ] = False,
@@ -72,6 +93,7 @@ def reproduce_cmd(
     """
     from reactive_dsl.language import check
     from reactive_dsl.runtime.run import RunConfig, run_program
+    from reactive_dsl.sim.errors import check_errors_option
 
     if file is None:
         src = Source("case_study.task", CASE_STUDY_PROGRAM)
@@ -86,13 +108,42 @@ def reproduce_cmd(
     lint_blocks(src, program, choice, ignore_lint)
     check_duration(duration, program.instruction.timeout_s)
     scenario_or_exit(scenario)
+    try:
+        check_errors_option(errors, error_scale)
+    except ReactiveDSLError as e:
+        raise fail(str(e)) from None
+    if episodes is not None:
+        if episodes < 1:
+            raise fail("--episodes must be at least 1")
+        if out is None:
+            raise fail("--episodes needs --out DIR")
     staged = prepare_out(out, force) if out is not None else None
+    if episodes is not None:
+        cfg = RunConfig(
+            perception=perception.value, duration=duration, errors=errors,
+            error_scale=error_scale,
+        )  # fmt: skip
+        try:
+            code = _episodes(
+                program, src.name, cfg, episodes, seed, staged.staging, workers, staged.final
+            )
+        except OSError as e:
+            staged.discard()
+            raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
+        except BaseException:
+            staged.discard()
+            raise
+        if code == EXIT_BAD_INPUT:
+            staged.discard()
+        else:
+            commit_or_exit(staged)
+        raise typer.Exit(code)
     runs = {}
     try:
         for label, robust in (("robust", True), ("nominal", False)):
             cfg = RunConfig(
                 scenario=scenario, robust=robust, seed=seed, duration=duration,
-                perception=perception.value,
+                perception=perception.value, errors=errors, error_scale=error_scale,
             )  # fmt: skip
             with stderr.status(f"running {src.name} ({label}, scenario {scenario})..."):
                 result = run_program(program, cfg)
@@ -125,6 +176,93 @@ def reproduce_cmd(
         r.wall_min_margin_m is None or r.wall_min_margin_m >= -0.001
     )
     raise typer.Exit(EXIT_OK if held else EXIT_FAILED)
+
+
+def _episodes(
+    program, src_name: str, cfg, n: int, seed: int, out: Path, workers, shown: Path | None = None
+) -> int:
+    """``--episodes``: the statistic over ``n`` randomized episodes; the exit code."""
+    from reactive_dsl.jsonio import dumps, write_json
+    from reactive_dsl.report.stats_plot import plot_episode_stats
+    from reactive_dsl.runtime.episodes import aggregate, draw_episodes, run_episodes
+    from reactive_dsl.sim.errors import ErrorModel, load_errors
+
+    draws = draw_episodes(n, seed)
+    try:
+        with stderr.status(f"running {n} episodes of {src_name}, robust and not...") as st:
+
+            def progress(done: int, total: int) -> None:
+                st.update(f"running {src_name}: {done}/{total} episodes, robust and not...")
+
+            options = {"errors": cfg.errors, "error_scale": cfg.error_scale}
+            runs = run_episodes(program.source, src_name, draws, cfg.perception, cfg.duration,
+                                options, workers=workers, progress=progress)  # fmt: skip
+    except ReactiveDSLError as e:
+        stderr.print(Text(f"error: {e}", style="bold red"))
+        return EXIT_BAD_INPUT
+    spec = load_errors(cfg.errors) if cfg.errors is not None else None
+    if spec is not None:
+        spec = spec.scaled(cfg.error_scale)
+    fields = type(spec).model_fields if spec is not None else {}
+    magnitudes = {k: v for k, v in ErrorModel(spec, seed, 1).in_force().items()
+                  if k in fields} if spec is not None else {}  # fmt: skip
+    stats = {
+        "program": program.source.strip(),
+        "seed": seed,
+        "perception": cfg.perception,
+        "errors": {"source": cfg.errors or "none", "scale": cfg.error_scale, **magnitudes},
+        "robust": aggregate(runs["robust"]),
+        "non_robust": aggregate(runs["non_robust"]),
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "stats.json", stats)
+    (out / "episodes").mkdir(exist_ok=True)
+    for d in draws:  # each episode's push, to rerun one alone with `rtask run --scenario`
+        (out / "episodes" / f"episode-{d.index:04d}.toml").write_text(d.scenario_toml("hand"))
+    with (out / "episodes.jsonl").open("w") as f:
+        for label in ("robust", "non_robust"):
+            for r in runs[label]:
+                f.write(dumps({"controller": label, **r}) + "\n")
+    plot_episode_stats(stats, runs, out / "stats.png")
+    stdout.print(stats_table(stats))
+    d = out if shown is None else shown  # the folder `out` is renamed to
+    stdout.print(Text(f"wrote {d / 'stats.json'}, {d / 'episodes.jsonl'}, {d / 'stats.png'}"))
+    r = stats["robust"]
+    return EXIT_OK if r["runs_target_outside"] == 0 and r["runs_wall_crossed"] == 0 else EXIT_FAILED
+
+
+def stats_table(stats: dict) -> Table:
+    """The ``--episodes`` statistic, robust against not."""
+    e = stats["errors"]
+    t = Table(
+        title=f"{stats['robust']['episodes']} episodes, errors `{e['source']}` x{e['scale']:g}",
+        title_justify="left",
+    )
+    t.add_column("", style="bold")
+    t.add_column("robust")
+    t.add_column("not robust")
+    r, n = stats["robust"], stats["non_robust"]
+
+    def rate(s: dict) -> str:
+        lo, hi = s["success_ci95"]
+        return f"{s['success_rate'] * 100:.1f} % [{lo * 100:.1f}, {hi * 100:.1f}]"
+
+    def mm(v: float | None) -> str:
+        return "-" if v is None else f"{v * 1000:.2f} mm"
+
+    rows = [("success (Wilson 95 %)", rate(r), rate(n))]
+    for key, label in (("runs_target_outside", "runs with the target outside"),
+                       ("cycles_target_outside", "cycles with the target outside"),
+                       ("runs_wall_crossed", "runs crossing a wall > 1 mm"),
+                       ("runs_wall_relaxed", "runs with a wall row relaxed"),
+                       ("runs_joint_violation", "runs beyond a joint limit"),
+                       ("runs_torque_saturated", "runs with a servo saturated"),
+                       ("qp_relaxed_cycles", "QP relaxed cycles")):  # fmt: skip
+        rows.append((label, str(r[key]), str(n[key])))
+    rows.append(("worst wall margin", mm(r["worst_wall_margin_m"]), mm(n["worst_wall_margin_m"])))
+    for row in rows:
+        t.add_row(*row)
+    return t
 
 
 def comparison_table(robust, nominal, scenario: str) -> Table:

@@ -18,6 +18,7 @@ from reactive_dsl.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
     EXIT_OK,
+    RERUN_MISSING,
     CameraOpt,
     ElbowOpt,
     OutputFormat,
@@ -28,12 +29,15 @@ from reactive_dsl.cli.common import (
     fail,
     print_diagnostics,
     read_source,
+    rerun_available,
     stderr,
     stdout,
+    write_rerun_file,
 )
 from reactive_dsl.cli.preflight import (
     EXIT_INTERRUPTED,
     check_duration,
+    check_file_out,
     lint_blocks,
     prepare_out,
     robot_or_exit,
@@ -68,6 +72,26 @@ def outcome_table(summary) -> Table:
         "joint / torque violations",
         f"{summary.joint_limit_violations} / {summary.torque_limit_violations}",
     )
+    t.add_row("torque saturated cycles", str(summary.torque_saturated_cycles))
+    if summary.target_left_image:
+        t.add_row("target left the image", Text("yes", style="red"))
+    if summary.wall_crossed or summary.wall_relaxed_cycles:
+        t.add_row(
+            "wall",
+            Text(
+                f"crossed by > 1 mm: {'yes' if summary.wall_crossed else 'no'}; "
+                f"relaxed in {summary.wall_relaxed_cycles} cycles",
+                style="red",
+            ),
+        )
+    if summary.errors:
+        e = summary.errors
+        t.add_row(
+            "world errors",
+            f"{e['source']} x{e['scale']:g}: encoder ±{e['encoder_bias_rad'] * 1e3:g} mrad, "
+            f"pixel ±{e['pixel_bias_px']:g} px, masses ±{e['mass_scale'] * 100:g} %, "
+            f"friction ±{e['friction_scale'] * 100:g} %, payload {e['payload_kg']:g} kg",
+        )
     t.add_row("max push", f"{summary.max_push_N:.1f} N")
     t.add_row("cycle time (µs)", _fmt_stats(summary.cycle_us))
     t.add_row("QP time (µs)", _fmt_stats(summary.qp_us))
@@ -114,12 +138,31 @@ def run_cmd(
     elbow: ElbowOpt = None,
     camera: CameraOpt = None,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
+    rerun: Annotated[
+        Path | None,
+        typer.Option("--rerun", help="Also write the run as a Rerun recording (FILE.rrd)."),
+    ] = None,
+    errors: Annotated[
+        str | None,
+        typer.Option(
+            "--errors",
+            help="The world's errors: `none`, `within`, `beyond` or a TOML file "
+            "(default: the scenario's [errors], none in the built-ins).",
+        ),
+    ] = None,
+    error_scale: Annotated[
+        float, typer.Option("--error-scale", help="Every error magnitude times this.")
+    ] = 1.0,
     force: ForceOpt = False,
     ignore_lint: IgnoreLintOpt = False,
 ) -> None:
     """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input,
     130 interrupted)."""
-    from reactive_dsl.runtime.run import RunConfig, run_program
+    from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta
+    from reactive_dsl.sim.errors import check_errors_option
+
+    if rerun is not None and not rerun_available():
+        raise fail(RERUN_MISSING)
 
     # one validation pass: nothing runs until every input is known to be usable
     src = read_source(file)
@@ -136,6 +179,12 @@ def run_cmd(
     lint_blocks(src, program, choice, ignore_lint)
     check_duration(duration, program.instruction.timeout_s)
     scenario_or_exit(scenario)
+    try:
+        check_errors_option(errors, error_scale)
+    except ReactiveDSLError as e:
+        raise fail(str(e)) from None
+    if rerun is not None:
+        check_file_out(rerun, "--rerun")
     staged = prepare_out(out, force) if out is not None else None
     if staged is not None:
         from reactive_dsl.sim import set_mujoco_log
@@ -150,6 +199,8 @@ def run_cmd(
         perception=perception.value,
         scene=None if choice.bundled else str(choice.scene),
         eye_camera=choice.frames["camera"] or "camera",
+        errors=errors,
+        error_scale=error_scale,
     )
     try:
         with Progress(
@@ -178,6 +229,12 @@ def run_cmd(
     stdout.print(outcome_table(summary))
     if staged is not None:
         write_run(program, cfg, result, staged, video=not no_video)
+    if rerun is not None:
+        trace = {name: result.trace[name] for name in result.trace.cols} | trace_meta(result)
+        try:
+            write_rerun_file(trace, summary.model_dump(), rerun)
+        except OSError as e:
+            raise fail(f"cannot write --rerun {rerun}: {e.strerror or e}") from None
     if summary.interrupted:
         stderr.print(Text("interrupted: the summary covers what ran", style="yellow"))
         raise typer.Exit(EXIT_INTERRUPTED)

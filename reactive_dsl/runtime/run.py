@@ -25,6 +25,8 @@ from reactive_dsl.runtime.trace import PHASES, Trace
 SETTLE_AFTER_DONE_S = 0.5  # keep simulating briefly after the outcome, to see the arm stop
 STATUS_CODE = {"optimal": 0, "relaxed": 1, "fallback": 2}
 VIOLATION_TOL = 1e-6
+TORQUE_TOL = 1e-6  # N m over tau_max before a demanded torque counts as a violation
+WALL_CROSS_TOL_M = 1e-3  # a wall crossed by more than this fails the run
 ACTIVE_TOL = 1e-6  # a row is active when A u is this close (relative) to a bound
 
 
@@ -45,6 +47,11 @@ class RunConfig:
     scene: str | None = None  # MJCF scene to simulate (default: the bundled one)
     eye_camera: str = "camera"  # the scene's eye-in-hand camera
     placements: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    #: The world's errors: a preset (``none``, ``within``, ``beyond``) or a TOML file; None
+    #: takes the scenario's ``[errors]`` table (none in the built-ins).
+    errors: str | None = None
+    #: Every error magnitude times this (1 = as given).
+    error_scale: float = 1.0
 
 
 @dataclass
@@ -85,25 +92,72 @@ def run_program(
         progress: called with the simulated time and the run's length now and then.
     """
     from reactive_dsl.robot import Robot
-    from reactive_dsl.runtime.perception_loop import PerceptionLoop
-    from reactive_dsl.sim import Sim, load_scenario
+    from reactive_dsl.sim import load_scenario
 
     cfg = config or RunConfig()
     robot = robot or Robot.bundled()
-    scenario = load_scenario(cfg.scenario)
     if sim is None:
-        extra = {} if cfg.scene is None else {"scene": cfg.scene}
-        sim = Sim(
-            **extra,
-            eye_camera=cfg.eye_camera,
-            scenario=scenario,
-            seed=cfg.seed,
-            camera=cfg.perception == "camera",
-            camera_latency_s=cfg.camera_latency_s,
-            placements=cfg.placements,
-        )
-    opts = CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
-    interp = Interpreter(program, robot, opts)
+        sim = make_sim(cfg, load_scenario(cfg.scenario))
+    interp = Interpreter(program, robot, compile_options(cfg))
+    return simulate(interp, sim, cfg, progress=progress)
+
+
+def compile_options(cfg: RunConfig) -> CompileOptions:
+    """The compile options a run's config implies."""
+    return CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
+
+
+def make_sim(cfg: RunConfig, scenario: Any) -> Any:
+    """The simulator a run's config asks for (the bundled scene unless ``cfg.scene``)."""
+    from reactive_dsl.sim import Sim
+
+    extra = {} if cfg.scene is None else {"scene": cfg.scene}
+    return Sim(
+        **extra,
+        errors=error_spec(cfg, scenario),
+        eye_camera=cfg.eye_camera,
+        scenario=scenario,
+        seed=cfg.seed,
+        camera=cfg.perception == "camera",
+        camera_latency_s=cfg.camera_latency_s,
+        placements=cfg.placements,
+    )
+
+
+def error_spec(cfg: RunConfig, scenario: Any) -> Any:
+    """The world's errors a run's config asks for: ``cfg.errors`` (a preset or a file), else
+    the scenario's ``[errors]``, times ``cfg.error_scale``; None for an exact world."""
+    from reactive_dsl.sim.errors import load_errors
+
+    spec = load_errors(cfg.errors) if cfg.errors is not None else scenario.errors
+    if spec is not None and cfg.error_scale != 1.0:
+        spec = spec.scaled(cfg.error_scale)
+    return spec
+
+
+def simulate(
+    interp: Interpreter,
+    sim: Any,
+    cfg: RunConfig,
+    *,
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """The run loop: reset ``interp`` and ``sim``, step both until the outcome, summarise.
+
+    :func:`run_program` builds both for one run; the episode runner
+    (:mod:`reactive_dsl.runtime.episode`) keeps them and calls this once per episode.
+
+    Args:
+        interp: the controller (its compiled QP is kept; its run state is reset).
+        sim: the simulator, with the scenario and seed the run uses (reset to the start).
+        cfg: run options (``q0``, ``duration``, perception, and what the summary records).
+        progress: called with the simulated time and the run's length now and then.
+    """
+    from reactive_dsl.runtime.perception_loop import PerceptionLoop
+
+    program = interp.program
+    robot = interp.robot
+    interp.reset()
     tc = interp.tc
     target_name = interp.target_name
     if target_name == "object":
@@ -182,6 +236,8 @@ def run_program(
             if kv_slice is not None:
                 cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
             cols["push"][k] = sim.push_force()
+            if hasattr(sim, "joint_state"):
+                sim.joint_state(cols["q_true"][k], cols["dq_true"][k])
             trace.k += 1
             if cmd.status.done and done_at is None:
                 done_at = t
@@ -190,6 +246,8 @@ def run_program(
             if progress is not None and k % 50 == 0:
                 progress(t, duration)
             meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+            cols["torque_excess"][k] = getattr(sim, "torque_excess", -np.inf)
+            cols["torque_saturated"][k] = getattr(sim, "torque_saturated", False)
     except KeyboardInterrupt:  # SIGINT: stop, and summarise what ran
         interrupted = True
     wall_time = time.perf_counter() - wall_time
@@ -205,7 +263,7 @@ def run_program(
     summary = summarise(trace, interp, sim, outcome, message, cfg, program, target_name is not None)
     summary.interrupted = interrupted
     summary.fault = status.fault
-    meta = {"wall_time_s": wall_time}
+    meta = {"wall_time_s": wall_time, "scene": cfg.scene}
     return RunResult(summary=summary, trace=trace, interpreter=interp, meta=meta)
 
 
@@ -223,7 +281,6 @@ def summarise(
     robot = interp.robot
     tc = interp.tc
     q = trace["q"]
-    tau = trace["tau"]
     joint_viol = int(
         np.count_nonzero(
             np.any(
@@ -234,14 +291,17 @@ def summarise(
             )
         )
     )
-    torque_viol = int(np.count_nonzero(np.any(np.abs(tau) > robot.tau_max + 1e-6, axis=1)))
+    # the servo law's demand (feed-forward plus PD terms, before the actuator's clip): the
+    # measured torque is already clipped and can never exceed the limit
+    torque_viol = int(np.count_nonzero(trace["torque_excess"] > TORQUE_TOL))
+    torque_sat = int(np.count_nonzero(trace["torque_saturated"]))
     wm = trace["wall_margin"]
     wall_min = float(wm.min()) if wm.size else None
     # visibility is judged while `keep_visible` is in force (for `grasp`: until the pre-grasp
     # pose; the last approach is blind by design)
     fm = trace["feature_margin"][trace["visibility_on"]]
     if tc.keep_visible is not None and has_object and fm.size:
-        finite = fm[~np.isnan(fm)]
+        finite = fm[np.isfinite(fm)]  # -inf: behind the camera, no projection (strict JSON)
         vis_min = float(finite.min()) if finite.size else None
         outside = int(np.count_nonzero(~(fm >= 0.0)))
     else:
@@ -275,7 +335,10 @@ def summarise(
                     max_slack=float(per_cycle.max()),
                 )
             )
-    hard_ok = joint_viol == 0 and torque_viol == 0 and (wall_min is None or wall_min >= -1e-3)
+    wall_names = {w.name for w in tc.walls}
+    walls_relaxed = sum(r.cycles for r in relaxed if r.name in wall_names)
+    wall_crossed = wall_min is not None and wall_min < -WALL_CROSS_TOL_M
+    hard_ok = joint_viol == 0 and torque_viol == 0 and not wall_crossed and walls_relaxed == 0
     success = outcome in ("reached", "grasped") or (
         outcome == "timeout" and program.instruction.action == "track"
     )
@@ -294,6 +357,7 @@ def summarise(
         frames_target_outside=outside,
         joint_limit_violations=joint_viol,
         torque_limit_violations=torque_viol,
+        torque_saturated_cycles=torque_sat,
         max_push_N=float(sim.max_push_N),
         message=message,
         program=program.source.strip(),
@@ -303,6 +367,10 @@ def summarise(
         seed=cfg.seed,
         relaxed=relaxed,
         fallback_cycles=int(np.count_nonzero(status == 2)),
+        target_left_image=outside > 0,
+        wall_crossed=bool(wall_crossed),
+        wall_relaxed_cycles=int(walls_relaxed),
+        errors=errors_in_force(sim, cfg),
     )
 
 
@@ -311,17 +379,44 @@ def write_summary(summary: Summary, out: Path) -> None:
     write_json(out / "summary.json", summary.model_dump())
 
 
+def errors_in_force(sim: Any, cfg: RunConfig) -> dict[str, Any]:
+    """The world's error magnitudes and constant draws for ``summary.json`` ({} = none)."""
+    model = getattr(sim, "errors", None)
+    if model is None:
+        return {}
+    return {
+        "source": cfg.errors if cfg.errors is not None else f"scenario {cfg.scenario}",
+        "scale": cfg.error_scale,
+        **model.in_force(),
+        **getattr(sim, "plant_factors", {}),
+    }
+
+
 def write_outputs(result: RunResult, out: Path) -> None:
     """``summary.json`` (``complete`` as the summary says: false until the caller has written
     everything) and ``trace.npz`` into ``out`` (created)."""
     out.mkdir(parents=True, exist_ok=True)
     write_summary(result.summary, out)
+    result.trace.save(out / "trace.npz", trace_meta(result))
+
+
+def trace_meta(result: RunResult) -> dict[str, np.ndarray]:
+    """What ``trace.npz`` holds beside the per-cycle columns, so a recording can be redrawn
+    (figures, Rerun, the viewer) without the robot or the controller's constants."""
     tc = result.interpreter.tc
-    meta = {
+    robot = result.interpreter.robot
+    cam = getattr(robot, "camera", None)
+    return {
         "row_names": np.array([lay.name for lay in tc.qp.blocks]),
         "row_start": np.array([lay.start for lay in tc.qp.blocks]),
         "row_stop": np.array([lay.stop for lay in tc.qp.blocks]),
-        "joint_names": np.array(list(result.interpreter.robot.joint_names)),
+        "row_hard": np.array([bool(lay.hard) for lay in tc.qp.blocks]),
+        "joint_names": np.array(list(robot.joint_names)),
         "wall_names": np.array([w.name for w in tc.walls]),
+        "q_min": np.asarray(robot.q_min, dtype=float),
+        "q_max": np.asarray(robot.q_max, dtype=float),
+        "dq_max": np.asarray(robot.dq_max, dtype=float),
+        "tau_max": np.asarray(robot.tau_max, dtype=float),
+        "image_size": np.array([cam.width, cam.height] if cam is not None else [], dtype=int),
+        "scene": np.array(str(result.meta.get("scene") or "")),
     }
-    result.trace.save(out / "trace.npz", meta)
