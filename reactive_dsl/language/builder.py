@@ -78,6 +78,38 @@ def span_of(node: Tree | Token) -> Span:
     )
 
 
+@dataclass(frozen=True)
+class Meaningful:
+    """The range of a parameter outside which a program means nothing (``E203``), in SI.
+
+    Not the robot's capability (lint checks that against the robot), but where the number
+    stops describing any task: a 1e-320 kg admittance mass, a 1e300 m tolerance.
+    """
+
+    lo: float
+    hi: float
+    unit: str
+    why: str
+
+
+#: Meaningful ranges by model field (SI). Zero where ``Param.positive`` is False is allowed.
+MEANINGFUL: dict[str, Meaningful] = {
+    "margin_px": Meaningful(0.0, 1000.0, "px", "a margin larger than any camera image"),
+    "mass_kg": Meaningful(1e-3, 1e3, "kg", "an admittance mass the 4 ms loop can integrate"),
+    "damping_Ns_per_m": Meaningful(1e-2, 1e5, "N*s/m", "an admittance damping that yields"),
+    "feature_px": Meaningful(0.0, 1000.0, "px", "a feature error within an image"),
+    "feature_px_s": Meaningful(0.0, 1e4, "px/s", "a feature velocity error a camera sees"),
+    "wall_m": Meaningful(0.0, 1.0, "m", "a wall position error within an arm's workspace"),
+    "wall_m_s": Meaningful(0.0, 10.0, "m/s", "a wall velocity error an arm can feel"),
+    "max_m_s": Meaningful(1e-4, 1e4, "m/s", "a speed at which a task ends within hours"),
+    "max_m_s2": Meaningful(1e-3, 1e5, "m/s^2", "an acceleration a trajectory can use"),
+    "seconds": Meaningful(1e-2, 1e6, "s", "a timeout of at least one control cycle"),
+    "meters": Meaningful(1e-6, 1.0, "m", "a tolerance between a micrometre and the arm's size"),
+}
+#: Largest wall position or point coordinate that means a place near a robot, m.
+MAX_COORDINATE_M = 100.0
+
+
 def _a(dim: Dimension) -> str:
     """The dimension's name with its article: "a length", "an acceleration"."""
     return ("an " if dim.value[0] in "aeiou" else "a ") + dim.value
@@ -193,8 +225,32 @@ class Builder:
                     None,
                 )
                 continue
+            sense = MEANINGFUL.get(slot.field)
+            if sense is not None and not sense.lo <= q.value <= sense.hi:
+                what = f"`{keyword}`" if len(spec) == 1 else f"the {slot.word} of `{keyword}`"
+                self.error(
+                    "E203",
+                    f"{what} must be between {sense.lo:g} and {sense.hi:g} {sense.unit} to mean "
+                    f"something, got `{q.text}`",
+                    q.span,
+                    f"{sense.why}; check the number and its unit",
+                )
+                continue
             values[slot.field] = q.value
         return values
+
+    def coordinate(self, q: Quantity, what: str) -> bool:
+        """E203 for a wall position or point coordinate farther than any robot reaches."""
+        if q.value is not None and abs(q.value) > MAX_COORDINATE_M:
+            self.error(
+                "E203",
+                f"{what} `{q.text}` is {abs(q.value):.3g} m from the origin; at most "
+                f"{MAX_COORDINATE_M:g} m means a place near a robot",
+                q.span,
+                "positions are in metres in the world frame; check the number and its unit",
+            )
+            return False
+        return True
 
     # -- the instruction ------------------------------------------------------------------
 
@@ -263,6 +319,8 @@ class Builder:
                     f"write it in {_dim_units(D.LENGTH)}",
                 )
                 continue
+            if not self.coordinate(q, "the coordinate"):
+                continue
             xyz.append(q.value)
         if len(xyz) != 3:
             return None
@@ -305,6 +363,8 @@ class Builder:
                 q.span,
                 f"write it in {_dim_units(D.LENGTH)}",
             )
+        if q.dimension in (None, D.LENGTH):
+            self.coordinate(q, "the wall position")
         bodies: tuple[str, ...] | None = None
         if rest:
             names = [t for t in rest[0].children if isinstance(t, Token) and t.type == "NAME"]

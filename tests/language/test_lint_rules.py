@@ -79,7 +79,7 @@ def test_narrow_slab_is_reported_once_per_wall() -> None:
 
 
 def test_wall_rules_stay_fast_on_many_walls() -> None:
-    walls = "".join(f"wall y >= {i} m " for i in range(102))
+    walls = "".join(f"wall y >= {i} cm " for i in range(102))  # 102 walls within 100 m
     program = parse("reach orange " + walls)
     start = time.perf_counter()
     found = lint(program)

@@ -57,7 +57,12 @@ def test_unit_table_matches_the_language() -> None:
 
 # numbers -------------------------------------------------------------------------------------
 
-magnitudes = st.floats(min_value=1e-200, max_value=1e200, allow_nan=False, allow_infinity=False)
+#: Mostly sizes a program means (E203 refuses, e.g., a 1e-320 kg mass), now and then any.
+magnitudes = st.one_of(
+    st.floats(min_value=0.05, max_value=20.0),
+    st.floats(min_value=0.05, max_value=20.0),
+    st.floats(min_value=1e-200, max_value=1e200, allow_nan=False, allow_infinity=False),
+)
 
 
 @st.composite
@@ -65,11 +70,11 @@ def positive_number(draw: st.DrawFn) -> str:
     """A number > 0 in one of the spellings the grammar accepts."""
     form = draw(st.sampled_from(["int", "repr", "exp", "EXP", "g", "dot", "trail", "plus"]))
     if form == "int":
-        return str(draw(st.integers(1, 10**9)))
+        return str(draw(st.one_of(st.integers(1, 20), st.integers(1, 10**9))))
     if form == "dot":
         return "." + draw(st.from_regex(r"[0-9]{0,4}[1-9]", fullmatch=True))
     if form == "trail":
-        return f"{draw(st.integers(1, 10**6))}."
+        return f"{draw(st.one_of(st.integers(1, 20), st.integers(1, 10**6)))}."
     value = draw(magnitudes)
     text = {
         "repr": repr(value),
@@ -229,7 +234,11 @@ def comments(text: str) -> list[str]:
     return [c.rstrip() for c in re.findall(r"#[^\n]*", text)]
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=200,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 @given(program_text())
 @example("grasp orange keep_visible wall y>=0.2 compliant")
 @example("reach [50cm,-100 mm,.4,]# c\nwall z>=-0 for tcp,elbow robust 0 2 px/s 1e-3")
@@ -237,8 +246,13 @@ def comments(text: str) -> list[str]:
 @example("reach object accel#\n1#0\ncompliant")  # two comments in one item keep their order
 def test_format_preserves_meaning_and_is_idempotent(text: str) -> None:
     program, diagnostics = check(text)
-    # The generator avoids every error but opposite walls that leave no room (E206).
-    assert all(d.code == "E206" for d in diagnostics), (text, diagnostics)
+    # The generator avoids every error but opposite walls that leave no room (E206) and
+    # values outside the range where a program means something (E203).
+    meaningless = ("to mean something", "m from the origin")
+    assert all(
+        d.code == "E206" or (d.code == "E203" and any(w in d.message for w in meaningless))
+        for d in diagnostics
+    ), (text, diagnostics)
     assume(program is not None)
     assert program is not None
 

@@ -93,7 +93,7 @@ def test_bad_duration_is_exit_2(value: str) -> None:
 
 
 def test_a_timeout_too_long_to_simulate_is_exit_2() -> None:
-    res = _run("-", "--perception", "truth", input="reach orange timeout 1e9 s\n")
+    res = _run("-", "--perception", "truth", input="reach orange timeout 1000 s\n")
     assert res.exit_code == 2 and "timeout" in res.output and not _ran(res)
     res = runner.invoke(app, ["reproduce", "--duration", "inf"])
     assert res.exit_code == 2 and "--duration" in res.output
