@@ -71,6 +71,7 @@ _ALL = (
     Code("L314", "no-camera", "error", "`keep_visible` on a robot without a camera"),
     Code("L315", "unknown-frame", "error", "a wall binds a frame the robot does not have"),
     Code("L316", "target-not-sphere", "error", "the target object has no sphere geom"),
+    Code("L317", "wall-above-grasp", "error", "a TCP wall between an object and its pre-grasp"),
 )
 
 #: Every code by identifier.

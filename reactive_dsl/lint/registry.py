@@ -20,6 +20,7 @@ from reactive_dsl.lint.rules import (
     track_fixed_point,
     unknown_frame,
     unknown_object,
+    wall_above_grasp,
 )
 
 #: Every rule, in the order findings are reported.
@@ -40,4 +41,5 @@ RULES: tuple[Rule, ...] = (
     no_camera.RULE,
     unknown_frame.RULE,
     target_not_sphere.RULE,
+    wall_above_grasp.RULE,
 )
