@@ -30,6 +30,7 @@ from reactive_dsl.cli import (  # one per line: each command is one module
     lsp,
     reproduce,
     run,
+    soak,
     sweep,
 )
 from reactive_dsl.cli.common import (
@@ -82,6 +83,7 @@ app.command("init")(init.init_cmd)
 app.command("lsp")(lsp.lsp_cmd)
 app.command("sweep")(sweep.sweep_cmd)
 app.command("export")(export.export_cmd)
+app.command("soak")(soak.soak_cmd)
 
 
 def save_traceback(exc: BaseException) -> Path | None:
