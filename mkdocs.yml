@@ -54,6 +54,8 @@ nav:
       - Watching a run: viewing.md
       - The case study reproduced: reproduction.md
       - Performance: performance.md
+      - Reliability and the soak: reliability.md
+      - Embedding in your own loop: embedding.md
   - Inside:
       - Architecture: architecture.md
       - Controller: control.md

@@ -103,3 +103,58 @@ def examples_dir() -> Path:
 def example_programs() -> dict[str, Path]:
     """Every bundled example program by name (``case_study`` -> ``.../case_study.task``)."""
     return {p.stem: p for p in sorted(examples_dir().glob("*.task"))}
+
+
+#: Compiled MuJoCo model arrays that must be finite (a NaN quaternion made mj_forward
+#: segfault; a NaN range made MuJoCo drop a joint's limits), by the object they belong to.
+_FINITE_FIELDS = {
+    "body": ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia"),
+    "joint": ("jnt_pos", "jnt_axis", "jnt_range", "jnt_stiffness", "jnt_actfrcrange"),
+    "dof": ("dof_damping", "dof_armature", "dof_frictionloss"),
+    "geom": ("geom_size", "geom_pos", "geom_quat", "geom_friction"),
+    "site": ("site_pos", "site_quat"),
+    "camera": ("cam_pos", "cam_quat", "cam_fovy"),
+    "actuator": ("actuator_gear", "actuator_gainprm", "actuator_biasprm", "actuator_ctrlrange",
+                 "actuator_forcerange"),
+    "key": ("key_qpos", "key_ctrl"),
+}  # fmt: skip
+
+
+def check_model_numbers(model, path: str | os.PathLike[str]) -> None:
+    """Every number of a compiled MuJoCo model that describes the robot is finite.
+
+    MuJoCo accepts ``nan`` and ``inf`` in most attributes (with a console warning) and then
+    misbehaves: a NaN quaternion segfaulted ``mj_forward``; a NaN joint range silently turned
+    the joint's limits off. Checked once, right after MuJoCo compiles the file.
+
+    Raises:
+        RobotModelError: The first non-finite number, with the element and attribute.
+    """
+    import mujoco
+    import numpy as np
+
+    from reactive_dsl.errors import RobotModelError
+
+    kinds = {
+        "body": mujoco.mjtObj.mjOBJ_BODY, "joint": mujoco.mjtObj.mjOBJ_JOINT,
+        "geom": mujoco.mjtObj.mjOBJ_GEOM, "site": mujoco.mjtObj.mjOBJ_SITE,
+        "camera": mujoco.mjtObj.mjOBJ_CAMERA, "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR,
+        "key": mujoco.mjtObj.mjOBJ_KEY,
+    }  # fmt: skip
+    for kind, fields in _FINITE_FIELDS.items():
+        for field in fields:
+            values = np.asarray(getattr(model, field, np.zeros(0)), dtype=float)
+            if values.size == 0 or np.all(np.isfinite(values)):
+                continue
+            row = int(np.argwhere(~np.isfinite(values.reshape(len(values), -1)))[0][0])
+            if kind == "dof":
+                kind_obj, index = "joint", int(model.dof_jntid[row])
+            else:
+                kind_obj, index = kind, row
+            name = mujoco.mj_id2name(model, kinds[kind_obj], index) or f"#{index}"
+            attr = field.split("_", 1)[1]
+            raise RobotModelError(
+                f"{path}: {kind_obj} '{name}' has a non-finite {attr} "
+                f"({' '.join(f'{v:g}' for v in values[row].ravel())}); every number of a model "
+                "must be finite"
+            )

@@ -132,7 +132,7 @@ def test_joint_range_nan_inf_is_a_clear_error(scene_dir: Path) -> None:
     )
     res = _lint(scene_dir / "scene.xml")
     assert res.exit_code == 2, res.output
-    assert "joint 'joint1' has range=\"nan inf\"" in res.output
+    assert "joint 'joint1' has a non-finite range (nan inf)" in res.output
     res = runner.invoke(app, ["run", MINIMAL, "--robot", str(scene_dir / "scene.xml")])
     assert res.exit_code == 2 and "range" in res.output
 
@@ -258,3 +258,22 @@ def test_summary_json_is_strict_even_with_non_finite_values(tmp_path: Path) -> N
     write_summary(summary, tmp_path)
     got = _strict_loads((tmp_path / "summary.json").read_text())
     assert got["max_push_N"] is None and got["final_position_error_m"] is None
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        # a NaN quaternion made MuJoCo's mj_forward segfault (found by tests/files fuzzing)
+        ('<body name="link4" pos="0.0825 0 0" quat="0.70710678 0.70710678 0 0">',
+         '<body name="link4" pos="0.0825 0 0" quat="0.70710678 0.70710678 0 nan">',
+         "body 'link4' has a non-finite quat"),
+        ('forcerange="-87 87"', 'forcerange="-87 0"', "torque limit of 0 N m"),
+    ],
+)  # fmt: skip
+def test_non_finite_or_zero_model_numbers_are_errors(scene_dir: Path, old, new, message) -> None:
+    arm = scene_dir / "panda_arm.xml"
+    text = arm.read_text()
+    assert old in text
+    arm.write_text(text.replace(old, new, 1))
+    res = _lint(scene_dir / "scene.xml")
+    assert res.exit_code == 2 and message in res.output, res.output

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from reactive_dsl.resources import check_model_numbers
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.model import Robot
 
@@ -68,6 +69,7 @@ def _scene_objects(scene: Path) -> tuple[dict[str, SceneObject], str | None, flo
     import mujoco  # after reactive_dsl set MUJOCO_GL
 
     m = mujoco.MjModel.from_xml_path(str(scene))
+    check_model_numbers(m, scene)  # a NaN quaternion segfaults mj_forward
     d = mujoco.MjData(m)
     key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
     if key >= 0:

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from reactive_dsl.errors import RobotModelError
-from reactive_dsl.resources import check_model_files
+from reactive_dsl.resources import check_model_files, check_model_numbers
 from reactive_dsl.robot.camera import CameraIntrinsics
 
 #: Defaults when a robot file does not state them (documented in docs/robot.md).
@@ -99,6 +99,7 @@ def _load_mjcf(p: Path, names: dict[str, str | None]) -> LoadedRobot:
         mm = mujoco.MjModel.from_xml_path(str(p))
     except ValueError as e:
         raise RobotModelError(f"{p}: not a valid MJCF file: {e}") from e
+    check_model_numbers(mm, p)
     md = mujoco.MjData(mm)
     key = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_KEY, "home")
     if key >= 0:
@@ -223,6 +224,13 @@ def _load_mjcf(p: Path, names: dict[str, str | None]) -> LoadedRobot:
     dofs = [int(mm.jnt_dofadr[j]) for j in arm]
     n = len(arm)
     tau_max = np.array([_torque_limit(mm, j, p, joint_name[j]) for j in arm])
+    for j, t in zip(arm, tau_max, strict=True):
+        if not (math.isfinite(t) and t > 0):
+            raise RobotModelError(
+                f"{p}: joint '{joint_name[j]}' has a torque limit of {t:g} N m; it must be "
+                "positive and finite (its actuator's forcerange, ctrlrange x gain, or the "
+                "joint's actuatorfrcrange)"
+            )
     return LoadedRobot(
         model=model,
         frame_ids={r: model.getFrameId(r, pin.FrameType.OP_FRAME) for r in frames},
@@ -336,7 +344,13 @@ def _custom(mm, key: str, n: int, default: float, p: Path) -> np.ndarray:
         raise RobotModelError(
             f"{p}: custom numeric '{key}' has {size} values, the arm has {n} joints"
         )
-    return mm.numeric_data[adr : adr + size].astype(float)
+    values = mm.numeric_data[adr : adr + size].astype(float)
+    if not np.all(np.isfinite(values) & (values > 0)):
+        raise RobotModelError(
+            f"{p}: custom numeric '{key}' must be {n} positive finite numbers, got "
+            f"{' '.join(f'{v:g}' for v in values)}"
+        )
+    return values
 
 
 # --------------------------------------------------------------------------------------- URDF

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from reactive_dsl.errors import RenderError, RobotModelError, TaskRuntimeError
-from reactive_dsl.resources import check_model_files
+from reactive_dsl.resources import check_model_files, check_model_numbers
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.sim.actuation import GRIPPER_ACTUATOR, ArmServos
 from reactive_dsl.sim.camera import (
@@ -129,6 +129,7 @@ class Sim:
             m = mujoco.MjModel.from_xml_path(str(scene))
         except ValueError as e:
             raise RobotModelError(f"{scene}: cannot load the scene: {e}") from e
+        check_model_numbers(m, scene)
         m.opt.timestep = PHYSICS_DT
         self.model = m
         self.data = d = mujoco.MjData(m)

@@ -21,6 +21,7 @@ import numpy as np
 from reactive_dsl.errors import RobotModelError, ScenarioError
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.choice import choose_robot, read_frames
+from reactive_dsl.robot.facts import facts_for
 from reactive_dsl.sim.scenario import BUILTIN_DIR, MAX_PUSH_N, load_scenario
 
 SCENARIO_SEEDS: list[str] = [p.read_text("utf-8") for p in sorted(BUILTIN_DIR.glob("*.toml"))] + [
@@ -128,6 +129,13 @@ def model_folder(folder: Path) -> Path:
 
 
 _ATTR = re.compile(r'(\w+)="([^"]*)"')
+_NUMBERS = re.compile(r"\s*[-+0-9.eE]+(\s+[-+0-9.eE]+)*\s*")
+#: Ways to change one number of an attribute (a limit, a mass, a gain, a position).
+NUMBER_FORMS = [
+    lambda v: "nan", lambda v: "inf", lambda v: "-inf", lambda v: "0", lambda v: repr(-v),
+    lambda v: repr(v * 1e6), lambda v: repr(v * 1e-9), lambda v: "1e308", lambda v: "-1e308",
+    lambda v: repr(v + 10.0), lambda v: "5e-324",
+]  # fmt: skip
 
 
 def mjcf_mutant(rng: random.Random, folder: Path) -> str:
@@ -139,7 +147,16 @@ def mjcf_mutant(rng: random.Random, folder: Path) -> str:
     for _ in range(rng.randint(1, 3)):
         attrs = list(_ATTR.finditer(text))
         op = rng.random()
-        if op < 0.75 and attrs:
+        numeric = [a for a in attrs if _NUMBERS.fullmatch(a[2])]
+        if op < 0.6 and numeric:  # same count of numbers, extreme values: past the parser
+            a = rng.choice(numeric)
+            parts = a[2].split()
+            j = rng.randrange(len(parts))
+            parts[j] = rng.choice(NUMBER_FORMS)(float(parts[j]))
+            value = " ".join(parts)
+            text = text[: a.start(2)] + value + text[a.end(2) :]
+            done.append(f"{name}: {a[1]}={value!r}")
+        elif op < 0.75 and attrs:
             a = rng.choice(attrs)
             value = rng.choice(XML_VALUES)
             text = text[: a.start(2)] + value + text[a.end(2) :]
@@ -171,4 +188,6 @@ def check_robot(scene: Path) -> str:
         assert np.all(np.isfinite(a)) and np.all(a > 0), a
     assert not np.any(np.isnan(r.q_min)) and not np.any(np.isnan(r.q_max))
     assert np.all(r.q_min <= r.q_max)
+    facts = facts_for(r, choice.scene)  # what `rtask lint --robot` computes next
+    assert np.isfinite(facts.reach_m) or facts.reach_m == np.inf
     return "ok"
