@@ -158,3 +158,31 @@ def check_model_numbers(model, path: str | os.PathLike[str]) -> None:
                 f"({' '.join(f'{v:g}' for v in values[row].ravel())}); every number of a model "
                 "must be finite"
             )
+
+
+_mujoco_log_chosen = False
+
+
+def set_mujoco_log(path: str | os.PathLike[str] | None) -> None:
+    """Send MuJoCo's warnings log to the file ``path`` (created on the first warning), or
+    nowhere (None). MuJoCo's default, ``MUJOCO_LOG.TXT`` in the current folder, is a folder
+    that is not ours to write to; ``rtask run --out DIR`` points the log into DIR."""
+    global _mujoco_log_chosen
+    _mujoco_log_chosen = True
+    _configure_mujoco_log(path)
+
+
+def default_mujoco_log() -> None:
+    """No log file, unless :func:`set_mujoco_log` chose one; call before MuJoCo loads a model."""
+    if not _mujoco_log_chosen:
+        _configure_mujoco_log(None)
+
+
+def _configure_mujoco_log(path: str | os.PathLike[str] | None) -> None:
+    import mujoco
+
+    config = mujoco.MjLogConfig.get()
+    config.logto_file = path is not None
+    if path is not None:
+        config.logfile = os.fspath(path)
+    config.set()

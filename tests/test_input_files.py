@@ -277,3 +277,25 @@ def test_non_finite_or_zero_model_numbers_are_errors(scene_dir: Path, old, new, 
     arm.write_text(text.replace(old, new, 1))
     res = _lint(scene_dir / "scene.xml")
     assert res.exit_code == 2 and message in res.output, res.output
+
+
+def test_a_model_mujoco_warns_about_leaves_no_log_in_the_current_folder(
+    scene_dir: Path, tmp_path: Path
+) -> None:
+    import os
+    import subprocess
+    import sys
+
+    arm = scene_dir / "panda_arm.xml"
+    arm.write_text(arm.read_text().replace('range="-2.8973 2.8973"', 'range="nan inf"', 1))
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run(
+        [sys.executable, "-m", "reactive_dsl.cli", "lint", MINIMAL, "--robot",
+         str(scene_dir / "scene.xml")],
+        cwd=cwd, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    assert "NaN" in proc.stdout + proc.stderr  # MuJoCo did warn
+    assert list(cwd.iterdir()) == []  # but wrote no MUJOCO_LOG.TXT here

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reactive_dsl.resources import check_model_numbers
+from reactive_dsl.resources import check_model_numbers, default_mujoco_log
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.model import Robot
 
@@ -68,6 +68,7 @@ class SceneFacts:
 def _scene_objects(scene: Path) -> tuple[dict[str, SceneObject], str | None, float | None]:
     import mujoco  # after reactive_dsl set MUJOCO_GL
 
+    default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
     m = mujoco.MjModel.from_xml_path(str(scene))
     check_model_numbers(m, scene)  # a NaN quaternion segfaults mj_forward
     d = mujoco.MjData(m)

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from reactive_dsl.errors import RobotModelError
-from reactive_dsl.resources import check_model_files, check_model_numbers
+from reactive_dsl.resources import check_model_files, check_model_numbers, default_mujoco_log
 from reactive_dsl.robot.camera import CameraIntrinsics
 
 #: Defaults when a robot file does not state them (documented in docs/robot.md).
@@ -95,6 +95,7 @@ def _camera_optional(role: str, name: str) -> bool:
 def _load_mjcf(p: Path, names: dict[str, str | None]) -> LoadedRobot:
     import mujoco  # after reactive_dsl set MUJOCO_GL
 
+    default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
     try:
         mm = mujoco.MjModel.from_xml_path(str(p))
     except ValueError as e:

@@ -4,7 +4,7 @@
 and returns what a real arm measures (see ``docs/robot.md``).
 """
 
-from reactive_dsl.sim.log import set_mujoco_log
+from reactive_dsl.sim.log import default_mujoco_log, set_mujoco_log
 from reactive_dsl.sim.scenario import (
     Push,
     Scenario,
@@ -28,4 +28,4 @@ __all__ = [
     "set_mujoco_log",
 ]
 
-set_mujoco_log(None)  # never MUJOCO_LOG.TXT in the user's current folder
+default_mujoco_log()  # never MUJOCO_LOG.TXT in the user's current folder

@@ -1,21 +1,11 @@
-"""Where MuJoCo's warnings log goes: a file the caller names, or nowhere.
+"""Where MuJoCo's warnings log goes (:func:`reactive_dsl.resources.set_mujoco_log`).
 
 MuJoCo appends its warnings ("Nan, Inf or huge value in QPOS ...") to ``MUJOCO_LOG.TXT`` in
-the current folder by default; a user's folder is not ours to write to. Importing
-:mod:`reactive_dsl.sim` turns the file off; ``rtask run --out DIR`` points it into DIR.
+the current folder by default; a user's folder is not ours to write to. Every place that
+loads a model turns the file off first unless a caller chose one; ``rtask run --out DIR``
+points it into DIR.
 """
 
-from __future__ import annotations
+from reactive_dsl.resources import default_mujoco_log, set_mujoco_log
 
-import os
-
-
-def set_mujoco_log(path: str | os.PathLike[str] | None) -> None:
-    """Send MuJoCo's log to the file ``path`` (created on the first warning), or nowhere."""
-    import mujoco
-
-    config = mujoco.MjLogConfig.get()
-    config.logto_file = path is not None
-    if path is not None:
-        config.logfile = os.fspath(path)
-    config.set()
+__all__ = ["default_mujoco_log", "set_mujoco_log"]

@@ -25,7 +25,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from reactive_dsl.errors import RenderError, RobotModelError, TaskRuntimeError
-from reactive_dsl.resources import check_model_files, check_model_numbers
+from reactive_dsl.resources import (
+    check_model_files,
+    check_model_numbers,
+    default_mujoco_log,
+)
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.sim.actuation import GRIPPER_ACTUATOR, ArmServos
 from reactive_dsl.sim.camera import (
@@ -121,6 +125,7 @@ class Sim:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
         self._mj = mujoco
+        default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
         try:
             check_model_files(scene)  # includes confined to the scene's folder
         except RobotModelError as e:
