@@ -57,7 +57,7 @@ def reproduce_cmd(
     duration: Annotated[
         float | None, typer.Option("--duration", help="Simulated seconds per run.")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of noise and perception.")] = 0,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render videos.")] = False,
     errors: Annotated[
         str | None,

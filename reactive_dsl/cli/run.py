@@ -128,7 +128,7 @@ def run_cmd(
         Perception,
         typer.Option("--perception", help="`camera` (rendered + OpenCV) or `truth` (+ noise)."),
     ] = Perception.camera,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of noise and perception.")] = 0,
     duration: Annotated[
         float | None, typer.Option("--duration", help="Simulated seconds (default: timeout + 2).")
     ] = None,

@@ -27,7 +27,7 @@ def lint_clean(text: str) -> bool:
 def soak_cmd(
     n: Annotated[int, typer.Argument(help="Number of episodes.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Write soak.json here.")],
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the episode draws.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the episode draws.")] = 0,
     workers: Annotated[
         int | None, typer.Option("--workers", help="Ray workers (default: every core).")
     ] = None,

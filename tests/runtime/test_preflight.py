@@ -250,3 +250,32 @@ def test_usage_errors_stay_exit_2(monkeypatch) -> None:
     with pytest.raises(SystemExit) as e:
         main()
     assert e.value.code == 2
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", REACH, "--seed", "-1"],
+        ["run", REACH, "--backend", "bogus", "--no-video"],
+        ["run", REACH, "--perception", "x"],
+        ["run", REACH, "--robot", "/nonexistent.xml"],
+        ["run", REACH, "--tcp", "x"],
+        ["run", REACH, "--errors", "/nonexistent.toml"],
+        ["run", REACH, "--error-scale", "nan"],
+        ["run", "/nonexistent.task"],
+        ["reproduce", "--seed", "-3"],
+        ["reproduce", "--program", "/nonexistent.task"],
+        ["reproduce", "--episodes", "0", "--out", "x"],
+        ["explain", REACH, "--cycle", "3"],
+        ["explain", REACH, "--trace", "/nonexistent", "--cycle", "1"],
+        ["lint", REACH, "--robot", "/etc/passwd"],
+        ["soak", "-5", "--out", "x"],
+        ["soak", "2", "--out", "/proc/x"],
+        ["soak", "2", "--out", "x", "--errors", "bogus"],
+    ],
+)
+def test_hostile_options_are_exit_2(args: list[str], tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, (args, res.output)
+    _no_traceback(res)
