@@ -46,6 +46,9 @@ OWN_FIELDS = ("scenario", "robust", "seed", "duration", "perception")
 CACHE_SIZE = 8
 #: A worker that dies runs its episode this many times in all before it counts as an error.
 ATTEMPTS = 2
+#: Object store of a local Ray: results are ~1 KB each, so Ray's default (30 % of the RAM,
+#: in shared memory) would only take memory from the episodes.
+OBJECT_STORE_BYTES = 256 * 1024 * 1024
 
 
 def run_config_fields() -> list[str]:
@@ -358,7 +361,7 @@ def run_many(
     Args:
         configs: The episodes.
         workers: Worker processes (default: every CPU Ray sees: this machine's cores when
-            Ray starts here, the cluster's when it joins one).
+            Ray starts here, the cluster's when it joins one; at most that many).
         address: None starts Ray on this machine; ``auto`` or ``HOST:PORT`` joins a cluster.
         use_ray: False runs every episode here, one after the other (for debugging).
         on_result: Called with each result as it finishes (in finishing order).
@@ -391,8 +394,8 @@ class _EpisodeActor:
 def start_ray(workers: int | None = None, address: str | None = None) -> bool:
     """Start Ray here (``address`` None) or join a cluster; False if it was already running.
 
-    A local Ray gets this machine's cores (or ``workers``), no dashboard, and logs in the
-    system's temporary folder; it prints nothing below warnings.
+    A local Ray gets this machine's cores (or ``workers``), a small object store, no
+    dashboard, and logs in the system's temporary folder; it prints nothing below warnings.
     """
     import ray
 
@@ -400,7 +403,12 @@ def start_ray(workers: int | None = None, address: str | None = None) -> bool:
         return False
     quiet = {"include_dashboard": False, "logging_level": logging.WARNING, "log_to_driver": False}
     if address is None:
-        ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, **quiet)
+        ray.init(
+            address="local",
+            num_cpus=workers or os.cpu_count() or 1,
+            object_store_memory=OBJECT_STORE_BYTES,
+            **quiet,
+        )
     else:
         ray.init(address=address, **quiet)
     return True
@@ -418,7 +426,9 @@ def _run_on_ray(
 
     started = start_ray(workers, address)
     try:
-        n = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        # an actor holds its CPU for its life: more actors than CPUs would wait forever
+        cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        n = min(workers or cpus, cpus)
         actor_cls = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(_EpisodeActor)
         results: list[EpisodeResult | None] = [None] * len(configs)
         attempts = [0] * len(configs)
