@@ -284,6 +284,8 @@ class EpisodeRunner:
         sim = self._sims.get_or(sim_key, lambda: make_sim(cfg, scenario))
         sim.set_scenario(scenario)
         sim.seed = cfg.seed
+        if cfg.q0 is not None:
+            sim.reset(cfg.q0)  # a bad start pose is the config's error, found here
         return interp, sim, cfg
 
     def run(self, config: EpisodeConfig) -> EpisodeResult:
@@ -296,6 +298,9 @@ class EpisodeRunner:
             interp, sim, cfg = self.setup(config)
         except ReactiveDSLError as e:
             return EpisodeResult(key=key, config=config, error=str(e), worker=_worker_name())
+        except (ValueError, TypeError, OSError) as e:  # e.g. a q0 of the wrong length
+            error = f"{type(e).__name__}: {e}"
+            return EpisodeResult(key=key, config=config, error=error, worker=_worker_name())
         t1 = time.perf_counter()
         try:
             result = simulate(interp, sim, cfg)

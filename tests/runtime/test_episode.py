@@ -102,6 +102,8 @@ def test_bad_inputs_are_errors_in_the_result() -> None:
     assert nobody.error is not None and "no body 'nose'" in nobody.error
     missing = run_episode(_config(scenario="no_such_scenario"))
     assert missing.error is not None and "unknown scenario" in missing.error
+    short = run_episode(_config(options={"q0": [0.0, 0.1]}))
+    assert short.error is not None and short.error.startswith("ValueError: q0 must be 7 finite")
 
 
 def test_run_many_in_process_keeps_order_and_streams() -> None:
