@@ -72,7 +72,7 @@ def sweep_cmd(
         bool, typer.Option("--both", help="Every grid point robust and not robust.")
     ] = False,
     errors: Annotated[
-        str | None, typer.Option("--errors", help="Error model preset or file (run option).")
+        str | None, typer.Option("--errors", help="World errors: none, within, beyond, FILE.")
     ] = None,
     scenario: Annotated[
         str, typer.Option("--scenario", help="Base scenario; push axes edit its first push.")

@@ -285,8 +285,10 @@ class EpisodeRunner:
         sim.set_scenario(scenario)
         sim.seed = cfg.seed
         sim.set_errors(error_spec(cfg, scenario), cfg.seed)  # the world this seed draws
-        if cfg.q0 is not None:
-            sim.reset(cfg.q0)  # a bad start pose is the config's error, found here
+        if cfg.q0 is not None and (
+            len(cfg.q0) != sim.n or not all(math.isfinite(float(v)) for v in cfg.q0)
+        ):  # a bad start pose is the config's error, found before the run
+            raise ValueError(f"q0 must be {sim.n} finite joint positions, got {list(cfg.q0)}")
         return interp, sim, cfg
 
     def run(self, config: EpisodeConfig) -> EpisodeResult:

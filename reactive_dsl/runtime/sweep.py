@@ -380,14 +380,13 @@ def read_episodes(path: Path, columns: list[str] | None = None) -> Any:
 # ------------------------------------------------------------------------- the aggregate
 def wilson(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float] | None:
     """Wilson score interval of a success rate (95 % by default); None for no trial."""
+    from reactive_dsl.runtime.episodes import wilson as wilson_interval
+
     if n == 0:
         return None
+    lo, hi = wilson_interval(successes, n, z)
     p = successes / n
-    z2 = z * z
-    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
-    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
-    # the interval holds p itself (rounding left 1 - 1e-16 above p = 1)
-    return max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half))
+    return min(lo, p), max(hi, p)  # holds p itself (rounding left 1 - 1e-16 above p = 1)
 
 
 def _min(values: Iterable[Any]) -> float | None:

@@ -218,3 +218,17 @@ def test_sweep_on_ray_equals_in_process_runs_and_resumes(ray_local, prog, tmp_pa
     assert final["this_run"]["episodes"] == 4 and final["recorded"] == 12
     assert all(p["episodes"] == 3 for p in final["points"])
     assert all(math.isfinite(p["worst_wall_margin_m"]) for p in final["points"])
+
+
+def test_errors_and_their_scale_reach_the_run(tmp_path: Path) -> None:
+    prog = tmp_path / "p.task"
+    prog.write_text(TEMPLATE.replace("{wall_y}", "0.1"))
+    out = tmp_path / "err"
+    res = _sweep(prog, out, "--errors", "within", "--grid", "error_scale=0,2", "--no-ray")
+    assert res.exit_code == 0, res.output
+    rows = sorted(read_episodes(out / "episodes.parquet").to_pylist(), key=lambda r: r["point"])
+    opts = [EpisodeConfig.model_validate_json(r["config"]).options for r in rows]
+    assert opts == [{"errors": "within", "error_scale": 0.0},
+                    {"errors": "within", "error_scale": 2.0}]  # fmt: skip
+    # the scaled errors change what happens (the exact world does not)
+    assert rows[0]["final_position_error_m"] != rows[1]["final_position_error_m"]
