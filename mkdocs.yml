@@ -54,6 +54,7 @@ nav:
       - Watching a run: viewing.md
       - The case study reproduced: reproduction.md
       - Performance: performance.md
+      - Many episodes (sweep, Ray): scaling.md
   - Inside:
       - Architecture: architecture.md
       - Controller: control.md
