@@ -6,6 +6,7 @@ import functools
 import json
 import os
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -130,13 +131,17 @@ def ray_local():
 
 
 def crash_once(config: EpisodeConfig, marker_dir: str, always: bool = False) -> EpisodeResult:
-    """Kill the worker process the first time it runs seed 13 (every time with ``always``);
-    other episodes run normally."""
+    """Run the episode, but for seed 13 kill the worker process 50 ms into it, the first
+    time (every time with ``always``); the marker file says it happened."""
     if config.seed == 13:
         marker = Path(marker_dir) / "crashed"
         if always or not marker.exists():
-            marker.write_text(str(os.getpid()))
-            os._exit(1)
+
+            def die() -> None:
+                marker.write_text(str(os.getpid()))
+                os._exit(1)
+
+            threading.Timer(0.05, die).start()
     return run_episode(config)
 
 
@@ -151,7 +156,9 @@ def test_ray_results_equal_in_process_runs(ray_local) -> None:
 
 
 def test_a_worker_killed_mid_episode_is_retried_once(ray_local, tmp_path: Path) -> None:
-    configs = [_config(seed=s, duration=0.3) for s in (12, 13, 14)]
+    # seed 13 runs 3 s of simulation (>= 0.13 s of wall time at 22x real time): the kill at
+    # 50 ms falls inside it
+    configs = [_config(seed=s, duration=3.0 if s == 13 else 0.3) for s in (12, 13, 14)]
     runner = functools.partial(crash_once, marker_dir=str(tmp_path))
     results = run_many(configs, workers=2, runner=runner)
     assert (tmp_path / "crashed").is_file()  # it did die once
