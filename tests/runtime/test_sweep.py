@@ -232,3 +232,24 @@ def test_errors_and_their_scale_reach_the_run(tmp_path: Path) -> None:
                     {"errors": "within", "error_scale": 2.0}]  # fmt: skip
     # the scaled errors change what happens (the exact world does not)
     assert rows[0]["final_position_error_m"] != rows[1]["final_position_error_m"]
+
+
+def test_a_sweep_on_another_arm(tmp_path: Path) -> None:
+    """The second arm of examples/robots: its own bodies are push targets, its frames come
+    from its sidecar; a body it lacks is refused before anything runs."""
+    iiwa = Path(__file__).resolve().parents[2] / "examples" / "robots" / "iiwa14_scene.xml"
+    prog = tmp_path / "p.task"
+    prog.write_text("reach [0.5, 0.25, 0.35] wall y >= 0.05 m robust timeout 3 s\n")
+    out = tmp_path / "iiwa"
+    bad = _sweep(prog, out, "--robot", str(iiwa), "--grid", "push_body=link4,wrist3")
+    assert bad.exit_code == 2 and "no body 'wrist3'" in bad.output and "link7" in bad.output
+    res = _sweep(prog, out, "--robot", str(iiwa), "--grid", "push_body=link4,link7",
+                 "--grid", "push_N=30", "--no-ray")  # fmt: skip
+    assert res.exit_code == 0, res.output
+    rows = read_episodes(out / "episodes.parquet").to_pylist()
+    assert sorted(r["push_body"] for r in rows) == ["link4", "link7"]
+    for r in rows:
+        cfg = EpisodeConfig.model_validate_json(r["config"])
+        assert cfg.robot == str(iiwa.resolve())
+        assert cfg.scenario["push"][0]["body"] == r["push_body"]
+        assert r["error"] is None and r["max_push_N"] == pytest.approx(30.0)
