@@ -117,6 +117,8 @@ def sweep_cmd(
         raise fail("--duration must be positive")
     if workers is not None and workers < 1:
         raise fail("--workers must be at least 1")
+    if out.exists() and not out.is_dir():
+        raise fail(f"--out {out}: not a directory")
     options: dict[str, Any] = {}
     if errors is not None:
         if "errors" not in run_config_fields():

@@ -146,6 +146,8 @@ def test_bad_sweeps_exit_2_before_running(prog: Path, tmp_path: Path) -> None:
     assert "push_dir_deg" in res.output and "wall_y" in res.output
     res = _sweep(prog, out, "--grid", "wall_y=0.1", "--no-robust", "--both")
     assert res.exit_code == 2
+    res = _sweep(prog, prog, "--grid", "wall_y=0.1")
+    assert res.exit_code == 2 and "not a directory" in res.output
     res = _sweep(prog, out, "--grid", "wall_y=0.1", "--grid", "push_N=20,strong")
     assert res.exit_code == 2 and "`strong` is not a number" in res.output
     res = _sweep(prog, out, "--grid", "wall_y=0.1", "--grid", "push_body=hand,nose")
