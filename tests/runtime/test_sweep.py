@@ -146,6 +146,8 @@ def test_bad_sweeps_exit_2_before_running(prog: Path, tmp_path: Path) -> None:
     assert "push_dir_deg" in res.output and "wall_y" in res.output
     res = _sweep(prog, out, "--grid", "wall_y=0.1", "--no-robust", "--both")
     assert res.exit_code == 2
+    res = _sweep(prog, prog, "--grid", "wall_y=0.1")
+    assert res.exit_code == 2 and "not a directory" in res.output
     res = _sweep(prog, out, "--grid", "wall_y=0.1", "--grid", "push_N=20,strong")
     assert res.exit_code == 2 and "`strong` is not a number" in res.output
     res = _sweep(prog, out, "--grid", "wall_y=0.1", "--grid", "push_body=hand,nose")
@@ -218,3 +220,38 @@ def test_sweep_on_ray_equals_in_process_runs_and_resumes(ray_local, prog, tmp_pa
     assert final["this_run"]["episodes"] == 4 and final["recorded"] == 12
     assert all(p["episodes"] == 3 for p in final["points"])
     assert all(math.isfinite(p["worst_wall_margin_m"]) for p in final["points"])
+
+
+def test_errors_and_their_scale_reach_the_run(tmp_path: Path) -> None:
+    prog = tmp_path / "p.task"
+    prog.write_text(TEMPLATE.replace("{wall_y}", "0.1"))
+    out = tmp_path / "err"
+    res = _sweep(prog, out, "--errors", "within", "--grid", "error_scale=0,2", "--no-ray")
+    assert res.exit_code == 0, res.output
+    rows = sorted(read_episodes(out / "episodes.parquet").to_pylist(), key=lambda r: r["point"])
+    opts = [EpisodeConfig.model_validate_json(r["config"]).options for r in rows]
+    assert opts == [{"errors": "within", "error_scale": 0.0},
+                    {"errors": "within", "error_scale": 2.0}]  # fmt: skip
+    # the scaled errors change what happens (the exact world does not)
+    assert rows[0]["final_position_error_m"] != rows[1]["final_position_error_m"]
+
+
+def test_a_sweep_on_another_arm(tmp_path: Path) -> None:
+    """The second arm of examples/robots: its own bodies are push targets, its frames come
+    from its sidecar; a body it lacks is refused before anything runs."""
+    iiwa = Path(__file__).resolve().parents[2] / "examples" / "robots" / "iiwa14_scene.xml"
+    prog = tmp_path / "p.task"
+    prog.write_text("reach [0.5, 0.25, 0.35] wall y >= 0.05 m robust timeout 3 s\n")
+    out = tmp_path / "iiwa"
+    bad = _sweep(prog, out, "--robot", str(iiwa), "--grid", "push_body=link4,wrist3")
+    assert bad.exit_code == 2 and "no body 'wrist3'" in bad.output and "link7" in bad.output
+    res = _sweep(prog, out, "--robot", str(iiwa), "--grid", "push_body=link4,link7",
+                 "--grid", "push_N=30", "--no-ray")  # fmt: skip
+    assert res.exit_code == 0, res.output
+    rows = read_episodes(out / "episodes.parquet").to_pylist()
+    assert sorted(r["push_body"] for r in rows) == ["link4", "link7"]
+    for r in rows:
+        cfg = EpisodeConfig.model_validate_json(r["config"])
+        assert cfg.robot == str(iiwa.resolve())
+        assert cfg.scenario["push"][0]["body"] == r["push_body"]
+        assert r["error"] is None and r["max_push_N"] == pytest.approx(30.0)
