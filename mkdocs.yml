@@ -56,6 +56,7 @@ nav:
       - Performance: performance.md
       - Reliability and the soak: reliability.md
       - Embedding in your own loop: embedding.md
+      - Many episodes (sweep, Ray): scaling.md
   - Inside:
       - Architecture: architecture.md
       - Controller: control.md
