@@ -26,15 +26,23 @@ from reactive_dsl.cli.common import (
     RobotOpt,
     TcpOpt,
     check_source,
-    choose,
     fail,
     print_diagnostics,
     read_source,
     rerun_available,
     stderr,
     stdout,
-    write_report_files,
     write_rerun_file,
+)
+from reactive_dsl.cli.preflight import (
+    EXIT_INTERRUPTED,
+    check_duration,
+    check_file_out,
+    lint_blocks,
+    prepare_out,
+    robot_or_exit,
+    scenario_or_exit,
+    write_run,
 )
 from reactive_dsl.errors import ReactiveDSLError
 
@@ -95,6 +103,15 @@ def outcome_table(summary) -> Table:
     return t
 
 
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Replace a non-empty --out folder (an earlier run's).")
+]
+IgnoreLintOpt = Annotated[
+    bool,
+    typer.Option("--ignore-lint", help="Run even if lint finds errors (not unknown names)."),
+]
+
+
 def run_cmd(
     file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
     out: Annotated[
@@ -111,7 +128,7 @@ def run_cmd(
         Perception,
         typer.Option("--perception", help="`camera` (rendered + OpenCV) or `truth` (+ noise)."),
     ] = Perception.camera,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of noise and perception.")] = 0,
     duration: Annotated[
         float | None, typer.Option("--duration", help="Simulated seconds (default: timeout + 2).")
     ] = None,
@@ -136,41 +153,43 @@ def run_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    force: ForceOpt = False,
+    ignore_lint: IgnoreLintOpt = False,
 ) -> None:
-    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
-    from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta, write_outputs
+    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input,
+    130 interrupted)."""
+    from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta
     from reactive_dsl.sim.errors import check_errors_option
 
     if rerun is not None and not rerun_available():
         raise fail(RERUN_MISSING)
 
+    # one validation pass: nothing runs until every input is known to be usable
     src = read_source(file)
     program, diagnostics = check_source(src)
     if program is None:
         print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
-    try:
-        choice = choose(robot, tcp, elbow, camera)
-    except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+    choice = robot_or_exit(robot, tcp, elbow, camera)
     if choice.scene is None:
-        stderr.print(
-            Text(
-                f"error: {choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and "
-                "explain take a URDF; a real arm runs it through the embedding API)",
-                style="bold red",
-            )
+        raise fail(
+            f"{choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and explain "
+            "take a URDF; a real arm runs it through the embedding API)"
         )
-        raise typer.Exit(EXIT_BAD_INPUT)
-    if duration is not None and not duration > 0:
-        stderr.print(Text("error: --duration must be positive", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT)
+    lint_blocks(src, program, choice, ignore_lint)
+    check_duration(duration, program.instruction.timeout_s)
+    scenario_or_exit(scenario)
     try:
         check_errors_option(errors, error_scale)
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        raise fail(str(e)) from None
+    if rerun is not None:
+        check_file_out(rerun, "--rerun")
+    staged = prepare_out(out, force) if out is not None else None
+    if staged is not None:
+        from reactive_dsl.sim import set_mujoco_log
+
+        set_mujoco_log(staged.staging / "mujoco.log")  # only written if MuJoCo warns
     cfg = RunConfig(
         scenario=scenario,
         robust=False if no_robust else None,
@@ -199,15 +218,24 @@ def run_cmd(
 
             result = run_program(program, cfg, robot=choice.robot, progress=progress)
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        if staged is not None:
+            staged.discard()
+        raise fail(str(e)) from None
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
     summary = result.summary
     stdout.print(outcome_table(summary))
-    if out is not None:
-        write_outputs(result, out)
-        stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
-        write_report_files(program, cfg, result, out, video=not no_video)
+    if staged is not None:
+        write_run(program, cfg, result, staged, video=not no_video)
     if rerun is not None:
         trace = {name: result.trace[name] for name in result.trace.cols} | trace_meta(result)
-        write_rerun_file(trace, summary.model_dump(), rerun)
+        try:
+            write_rerun_file(trace, summary.model_dump(), rerun)
+        except OSError as e:
+            raise fail(f"cannot write --rerun {rerun}: {e.strerror or e}") from None
+    if summary.interrupted:
+        stderr.print(Text("interrupted: the summary covers what ran", style="yellow"))
+        raise typer.Exit(EXIT_INTERRUPTED)
     raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)

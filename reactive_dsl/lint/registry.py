@@ -14,11 +14,13 @@ from reactive_dsl.lint.rules import (
     start_violates_wall,
     target_behind_wall,
     target_below_table,
+    target_not_sphere,
     target_out_of_reach,
     tolerance_unresolvable,
     track_fixed_point,
     unknown_frame,
     unknown_object,
+    wall_above_grasp,
 )
 
 #: Every rule, in the order findings are reported.
@@ -38,4 +40,6 @@ RULES: tuple[Rule, ...] = (
     unknown_object.RULE,
     no_camera.RULE,
     unknown_frame.RULE,
+    target_not_sphere.RULE,
+    wall_above_grasp.RULE,
 )
