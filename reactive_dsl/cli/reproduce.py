@@ -15,12 +15,23 @@ from reactive_dsl.cli.common import (
     EXIT_OK,
     OutputFormat,
     Perception,
+    Source,
     check_source,
+    fail,
     print_diagnostics,
     read_source,
     stderr,
     stdout,
-    write_report_files,
+)
+from reactive_dsl.cli.preflight import (
+    EXIT_INTERRUPTED,
+    check_duration,
+    commit_or_exit,
+    lint_blocks,
+    prepare_out,
+    robot_or_exit,
+    scenario_or_exit,
+    write_files,
 )
 from reactive_dsl.errors import ReactiveDSLError
 
@@ -46,7 +57,7 @@ def reproduce_cmd(
     duration: Annotated[
         float | None, typer.Option("--duration", help="Simulated seconds per run.")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of noise and perception.")] = 0,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render videos.")] = False,
     errors: Annotated[
         str | None,
@@ -73,45 +84,64 @@ def reproduce_cmd(
             "the same draws robust and not) and write OUT/stats.json and OUT/stats.png.",
         ),
     ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace a non-empty --out folder.")
+    ] = False,
+    ignore_lint: Annotated[
+        bool, typer.Option("--ignore-lint", help="Run a --program even if lint finds errors.")
+    ] = False,
 ) -> None:
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 
     Exit 0 when the robust run keeps the target in the image and the walls hold, 1 otherwise.
     """
     from reactive_dsl.language import check
-    from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
+    from reactive_dsl.runtime.run import RunConfig, run_program
     from reactive_dsl.sim.errors import check_errors_option
 
     if file is None:
-        program, diagnostics = check(CASE_STUDY_PROGRAM, "case_study.task")
-        src_name = "case_study.task"
+        src = Source("case_study.task", CASE_STUDY_PROGRAM)
+        program, diagnostics = check(CASE_STUDY_PROGRAM, src.name)
     else:
         src = read_source(file)
         program, diagnostics = check_source(src)
-        src_name = src.name
-        if program is None:
-            print_diagnostics([(src, diagnostics)], OutputFormat.text)
-            raise typer.Exit(EXIT_BAD_INPUT)
-    if duration is not None and not duration > 0:
-        stderr.print(Text("error: --duration must be positive", style="bold red"))
+    if program is None:
+        print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
+    choice = robot_or_exit(None, None, None, None)
+    lint_blocks(src, program, choice, ignore_lint)
+    check_duration(duration, program.instruction.timeout_s)
+    scenario_or_exit(scenario)
     try:
         check_errors_option(errors, error_scale)
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        raise fail(str(e)) from None
     if episodes is not None:
         if episodes < 1:
-            stderr.print(Text("error: --episodes must be at least 1", style="bold red"))
-            raise typer.Exit(EXIT_BAD_INPUT)
+            raise fail("--episodes must be at least 1")
         if out is None:
-            stderr.print(Text("error: --episodes needs --out DIR", style="bold red"))
-            raise typer.Exit(EXIT_BAD_INPUT)
+            raise fail("--episodes needs --out DIR")
+    staged = prepare_out(out, force) if out is not None else None
+    if episodes is not None:
         cfg = RunConfig(
             perception=perception.value, duration=duration, errors=errors,
             error_scale=error_scale, calibration=None if calibration is None else str(calibration),
         )  # fmt: skip
-        raise typer.Exit(_episodes(program, src_name, cfg, episodes, seed, out, workers))
+        try:
+            code = _episodes(
+                program, src.name, cfg, episodes, seed, staged.staging, workers, staged.final
+            )
+        except OSError as e:
+            staged.discard()
+            raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
+        except BaseException:
+            staged.discard()
+            raise
+        if code == EXIT_BAD_INPUT:
+            staged.discard()
+        else:
+            commit_or_exit(staged)
+        raise typer.Exit(code)
     runs = {}
     try:
         for label, robust in (("robust", True), ("nominal", False)):
@@ -120,15 +150,31 @@ def reproduce_cmd(
                 perception=perception.value, errors=errors, error_scale=error_scale,
                 calibration=None if calibration is None else str(calibration),
             )  # fmt: skip
-            with stderr.status(f"running {src_name} ({label}, scenario {scenario})..."):
+            with stderr.status(f"running {src.name} ({label}, scenario {scenario})..."):
                 result = run_program(program, cfg)
             runs[label] = result
-            if out is not None:
-                write_outputs(result, out / label)
-                write_report_files(program, cfg, result, out / label, video=not no_video)
+            if staged is not None:
+                folder = staged.staging / label
+                write_files(program, cfg, result, folder, not no_video, staged.final / label)
+            if result.summary.interrupted:
+                break
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        if staged is not None:
+            staged.discard()
+        raise fail(str(e)) from None
+    except OSError as e:
+        if staged is not None:
+            staged.discard()
+        raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
+    if staged is not None:
+        commit_or_exit(staged)
+    if any(r.summary.interrupted for r in runs.values()):
+        stderr.print(Text("interrupted: the summaries cover what ran", style="yellow"))
+        raise typer.Exit(EXIT_INTERRUPTED)
     stdout.print(comparison_table(runs["robust"].summary, runs["nominal"].summary, scenario))
     r = runs["robust"].summary
     held = r.frames_target_outside == 0 and (
@@ -137,10 +183,11 @@ def reproduce_cmd(
     raise typer.Exit(EXIT_OK if held else EXIT_FAILED)
 
 
-def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path, workers) -> int:
+def _episodes(
+    program, src_name: str, cfg, n: int, seed: int, out: Path, workers, shown: Path | None = None
+) -> int:
     """``--episodes``: the statistic over ``n`` randomized episodes; the exit code."""
-    import json
-
+    from reactive_dsl.jsonio import dumps, write_json
     from reactive_dsl.report.stats_plot import plot_episode_stats
     from reactive_dsl.runtime.episodes import aggregate, draw_episodes, run_episodes
     from reactive_dsl.sim.errors import ErrorModel, load_errors
@@ -176,17 +223,18 @@ def _episodes(program, src_name: str, cfg, n: int, seed: int, out: Path, workers
         "non_robust": aggregate(runs["non_robust"]),
     }
     out.mkdir(parents=True, exist_ok=True)
-    (out / "stats.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
+    write_json(out / "stats.json", stats)
     (out / "episodes").mkdir(exist_ok=True)
     for d in draws:  # each episode's push, to rerun one alone with `rtask run --scenario`
         (out / "episodes" / f"episode-{d.index:04d}.toml").write_text(d.scenario_toml("hand"))
     with (out / "episodes.jsonl").open("w") as f:
         for label in ("robust", "non_robust"):
             for r in runs[label]:
-                f.write(json.dumps({"controller": label, **r}, allow_nan=False) + "\n")
+                f.write(dumps({"controller": label, **r}) + "\n")
     plot_episode_stats(stats, runs, out / "stats.png")
     stdout.print(stats_table(stats))
-    stdout.print(Text(f"wrote {out / 'stats.json'}, {out / 'episodes.jsonl'}, {out / 'stats.png'}"))
+    d = out if shown is None else shown  # the folder `out` is renamed to
+    stdout.print(Text(f"wrote {d / 'stats.json'}, {d / 'episodes.jsonl'}, {d / 'stats.png'}"))
     r = stats["robust"]
     return EXIT_OK if r["runs_target_outside"] == 0 and r["runs_wall_crossed"] == 0 else EXIT_FAILED
 

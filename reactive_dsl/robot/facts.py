@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from reactive_dsl.resources import check_model_numbers, default_mujoco_log
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.model import Robot
 
@@ -67,7 +68,9 @@ class SceneFacts:
 def _scene_objects(scene: Path) -> tuple[dict[str, SceneObject], str | None, float | None]:
     import mujoco  # after reactive_dsl set MUJOCO_GL
 
+    default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
     m = mujoco.MjModel.from_xml_path(str(scene))
+    check_model_numbers(m, scene)  # a NaN quaternion segfaults mj_forward
     d = mujoco.MjData(m)
     key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
     if key >= 0:
@@ -113,8 +116,13 @@ def _reach(robot: Robot, seed: int = 0) -> tuple[np.ndarray, float]:
     i = robot.frame_index("tcp")
     best = 0.0
     zero = np.zeros(robot.n)
+    # a continuous joint (no limits) covers every angle within one turn
+    bounded = np.isfinite(robot.q_min) & np.isfinite(robot.q_max)
+    bounded &= (robot.q_max - robot.q_min) < 1e3
+    lo = np.where(bounded, robot.q_min, -np.pi)
+    hi = np.where(bounded, robot.q_max, np.pi)
     for _ in range(REACH_SAMPLES):
-        q = rng.uniform(robot.q_min, robot.q_max)
+        q = rng.uniform(lo, hi)
         robot.update(q, zero)
         best = max(best, float(np.linalg.norm(robot.pos[i] - shoulder)))
     return shoulder.copy(), best

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from reactive_dsl.errors import RobotModelError
+from reactive_dsl.resources import check_model_files, check_model_numbers, default_mujoco_log
 from reactive_dsl.robot.camera import CameraIntrinsics
 
 #: Defaults when a robot file does not state them (documented in docs/robot.md).
@@ -75,6 +76,7 @@ def load(path: str | os.PathLike[str], names: dict[str, str | None]) -> LoadedRo
         raise RobotModelError(f"{p}: robot file not found")
     if p.suffix.lower() == ".urdf":
         return _load_urdf(p, names)
+    check_model_files(p)  # includes and asset files confined to the model's folder
     return _load_mjcf(p, names)
 
 
@@ -93,10 +95,12 @@ def _camera_optional(role: str, name: str) -> bool:
 def _load_mjcf(p: Path, names: dict[str, str | None]) -> LoadedRobot:
     import mujoco  # after reactive_dsl set MUJOCO_GL
 
+    default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
     try:
         mm = mujoco.MjModel.from_xml_path(str(p))
     except ValueError as e:
         raise RobotModelError(f"{p}: not a valid MJCF file: {e}") from e
+    check_model_numbers(mm, p)
     md = mujoco.MjData(mm)
     key = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_KEY, "home")
     if key >= 0:
@@ -183,6 +187,14 @@ def _load_mjcf(p: Path, names: dict[str, str | None]) -> LoadedRobot:
                 )
     if not arm:
         raise RobotModelError(f"{p}: no hinge or slide joint between the base and the tcp")
+    for j in arm:
+        lo, hi = (float(v) for v in mm.jnt_range[j])
+        finite = math.isfinite(lo) and math.isfinite(hi)  # MuJoCo unlimits a NaN range
+        if not finite or (mm.jnt_limited[j] and not lo < hi):
+            raise RobotModelError(
+                f"{p}: joint '{name_of(mujoco.mjtObj.mjOBJ_JOINT, j)}' has range=\"{lo:g} {hi:g}\";"
+                " a joint's range is two finite numbers, lower < upper (rad or m)"
+            )
     joint_name = {j: name_of(mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in range(mm.njnt)}
 
     xml = _subtree_xml(mm, md, root, frames, joint_name)
@@ -213,6 +225,13 @@ def _load_mjcf(p: Path, names: dict[str, str | None]) -> LoadedRobot:
     dofs = [int(mm.jnt_dofadr[j]) for j in arm]
     n = len(arm)
     tau_max = np.array([_torque_limit(mm, j, p, joint_name[j]) for j in arm])
+    for j, t in zip(arm, tau_max, strict=True):
+        if not (math.isfinite(t) and t > 0):
+            raise RobotModelError(
+                f"{p}: joint '{joint_name[j]}' has a torque limit of {t:g} N m; it must be "
+                "positive and finite (its actuator's forcerange, ctrlrange x gain, or the "
+                "joint's actuatorfrcrange)"
+            )
     return LoadedRobot(
         model=model,
         frame_ids={r: model.getFrameId(r, pin.FrameType.OP_FRAME) for r in frames},
@@ -326,7 +345,13 @@ def _custom(mm, key: str, n: int, default: float, p: Path) -> np.ndarray:
         raise RobotModelError(
             f"{p}: custom numeric '{key}' has {size} values, the arm has {n} joints"
         )
-    return mm.numeric_data[adr : adr + size].astype(float)
+    values = mm.numeric_data[adr : adr + size].astype(float)
+    if not np.all(np.isfinite(values) & (values > 0)):
+        raise RobotModelError(
+            f"{p}: custom numeric '{key}' must be {n} positive finite numbers, got "
+            f"{' '.join(f'{v:g}' for v in values)}"
+        )
+    return values
 
 
 # --------------------------------------------------------------------------------------- URDF
