@@ -45,8 +45,16 @@ def test_demanded_torque_beyond_the_limit_is_counted(shoved) -> None:
     assert not s.success
 
 
-def test_wall_crossed_and_relaxed_fail_the_run(shoved) -> None:
-    s = shoved.summary
+@pytest.fixture(scope="module")
+def pushed_through(tmp_path_factory):
+    """A 150 N shove towards the wall: the wall rows give way (a 4000 N one ends the run as a
+    fault, implausible measurements, before they do)."""
+    sc = _shove(tmp_path_factory.mktemp("push"), 150.0)
+    return run_program(_program(), RunConfig(scenario=sc, perception="truth", duration=1.2))
+
+
+def test_wall_crossed_and_relaxed_fail_the_run(pushed_through) -> None:
+    s = pushed_through.summary
     assert s.wall_min_margin_m < -0.001 and s.wall_crossed
     assert s.wall_relaxed_cycles > 0
     walls = [r for r in s.relaxed if r.name.startswith("wall")]
