@@ -71,6 +71,19 @@ def outcome_table(summary) -> Table:
     return t
 
 
+def print_robot_header(arm) -> None:
+    """Once, before the run: the robot, its frames, and every default or assumption used."""
+    frames = ", ".join(f"{r} = {f.kind} '{f.name}'" for r, f in arm.frames.items())
+    stdout.print(Text(f"robot: {arm.name} ({arm.path.name}), {arm.n} joints; {frames}"))
+    for note in arm.notes:
+        stdout.print(Text(f"  note: {note}", style="yellow"))
+    shown = [d for d in arm.defaults if not d.startswith("frames.")]
+    if shown:
+        msg = ", ".join(shown)
+        stdout.print(Text(f"  defaults used: {msg} (set them in [limits]/home of "
+                          f"{arm.path.stem}.robot.toml)", style="yellow"))  # fmt: skip
+
+
 def run_cmd(
     file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
     out: Annotated[
@@ -111,15 +124,6 @@ def run_cmd(
     except ReactiveDSLError as e:
         stderr.print(Text(f"error: {e}", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT) from None
-    if choice.scene is None:
-        stderr.print(
-            Text(
-                f"error: {choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and "
-                "explain take a URDF; a real arm runs it through the embedding API)",
-                style="bold red",
-            )
-        )
-        raise typer.Exit(EXIT_BAD_INPUT)
     if duration is not None and not duration > 0:
         stderr.print(Text("error: --duration must be positive", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT)
@@ -132,7 +136,10 @@ def run_cmd(
         perception=perception.value,
         scene=None if choice.bundled else str(choice.scene),
         eye_camera=choice.frames["camera"] or "camera",
+        arm=None if choice.bundled else choice.arm,
     )
+    if not choice.bundled:
+        print_robot_header(choice.arm)
     try:
         with Progress(
             TextColumn("[bold]running"),

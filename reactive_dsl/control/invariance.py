@@ -78,6 +78,21 @@ def invariant_accel_bounds(
     return nonempty_box(lo, hi, -dq / T)
 
 
+def velocity_accel_bounds(dq: Expr, dq_max: Expr, ddq_max: Expr, Ts: Expr) -> tuple[Expr, Expr]:
+    """The box of eq. (3) for a joint without position limits (a continuous joint): only
+    ``|q̇| ≤ q̇_max`` and ``|q̈| ≤ q̈_max`` constrain the next state (1).
+
+    ``u_sup = min(q̈_max, (q̇_max − q̇)/Ts)``, ``u_inf = max(−q̈_max, (−q̇_max − q̇)/Ts)``, each
+    clipped like :func:`invariant_accel_bounds` so the box is never empty.
+    """
+    dq, dq_max, ddq_max, Ts = as_expr(dq), as_expr(dq_max), as_expr(ddq_max), as_expr(Ts)
+    T = ca.fmax(Ts, _EPS)
+    a = ca.fmax(ddq_max, 0.0)
+    hi = ca.fmin(a, ca.fmax((dq_max - dq) / T, -a))
+    lo = ca.fmax(-a, ca.fmin((-dq_max - dq) / T, a))
+    return nonempty_box(lo, hi, -dq / T)
+
+
 def invariant_set_violation(
     q: Expr, dq: Expr, q_min: Expr, q_max: Expr, dq_max: Expr, ddq_max: Expr
 ) -> Expr:

@@ -294,8 +294,11 @@ def plot_joints(trace: Trace, summary: dict[str, Any], path: Path, inp: PlotInpu
     lim = inp.limits
     names = _joint_names(trace, inp, q.shape[1])
     if lim is not None and len(lim.q_min) == q.shape[1]:
-        half = np.maximum((lim.q_max - lim.q_min) / 2.0, 1e-9)
-        mid = (lim.q_max + lim.q_min) / 2.0
+        finite = np.isfinite(lim.q_min) & np.isfinite(lim.q_max)
+        # a continuous joint (no range) is drawn as a share of +-pi about zero
+        lo, hi = np.where(finite, lim.q_min, -np.pi), np.where(finite, lim.q_max, np.pi)
+        half = np.maximum((hi - lo) / 2.0, 1e-9)
+        mid = (hi + lo) / 2.0
         data = [
             ((q - mid) / half, "position\n(share of range)"),
             (dq / lim.dq_max, "velocity\n(share of q̇_max)"),

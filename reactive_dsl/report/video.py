@@ -231,7 +231,11 @@ class _Replay:
         self.mj = mujoco
         scene = getattr(config, "scene", None)
         eye = getattr(config, "eye_camera", "camera") or "camera"
-        self.sim = Sim(scene, eye_camera=eye) if scene else Sim()
+        arm = getattr(config, "arm", None)
+        if arm is not None:
+            self.sim = Sim(eye_camera=eye, arm=arm)
+        else:
+            self.sim = Sim(scene, eye_camera=eye) if scene else Sim()
         m = self.model = self.sim.model
         self.data = self.sim.data
         names = trace.get("joint_names")

@@ -15,6 +15,7 @@ import numpy as np
 
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.model import Robot
+from reactive_dsl.robot.plant import TCP
 
 REACH_SAMPLES = 4000
 
@@ -64,12 +65,19 @@ class SceneFacts:
         return None if obj is None else obj.position
 
 
-def _scene_objects(scene: Path) -> tuple[dict[str, SceneObject], str | None, float | None]:
+def _scene_objects(
+    scene: Path, robot: Robot
+) -> tuple[dict[str, SceneObject], str | None, float | None]:
     import mujoco  # after reactive_dsl set MUJOCO_GL
 
-    m = mujoco.MjModel.from_xml_path(str(scene))
+    arm = robot.arm
+    if Path(scene).resolve() == arm.path.resolve():
+        m = arm.model  # the plant run simulates (a URDF: inside the bundled world)
+        key = arm.key_id
+    else:
+        m = mujoco.MjModel.from_xml_path(str(scene))
+        key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
     d = mujoco.MjData(m)
-    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
     if key >= 0:
         mujoco.mj_resetDataKeyframe(m, d, key)
     mujoco.mj_forward(m, d)
@@ -110,11 +118,14 @@ def _reach(robot: Robot, seed: int = 0) -> tuple[np.ndarray, float]:
     robot.update(robot.q_home, np.zeros(robot.n))
     model, data = robot.model, robot.data
     shoulder = data.oMi[2].translation.copy() if model.njoints > 2 else data.oMi[1].translation
-    i = robot.frame_index("tcp")
+    i = robot.frame_index(TCP)
     best = 0.0
     zero = np.zeros(robot.n)
+    # a continuous joint (no range) is sampled over one turn
+    lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.pi)
+    hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.pi)
     for _ in range(REACH_SAMPLES):
-        q = rng.uniform(robot.q_min, robot.q_max)
+        q = rng.uniform(lo, hi)
         robot.update(q, zero)
         best = max(best, float(np.linalg.norm(robot.pos[i] - shoulder)))
     return shoulder.copy(), best
@@ -135,11 +146,11 @@ def _build(robot: Robot, scene: str | os.PathLike[str] | None) -> SceneFacts:
     if scene is None:
         objects, designated, table = None, None, None
     else:
-        objects, designated, table = _scene_objects(Path(scene))
+        objects, designated, table = _scene_objects(Path(scene), robot)
     shoulder, reach = _reach(robot)
     robot.update(robot.q_home, np.zeros(robot.n))
     start = {name: robot.pos[robot.frame_index(name)].copy() for name in robot.frames}
-    J = robot.jac[robot.frame_index("tcp")][:3]
+    J = robot.jac[robot.frame_index(TCP)][:3]
     speed = float(np.linalg.norm(np.abs(J) @ robot.dq_max))
     accel = float(np.linalg.norm(np.abs(J) @ robot.ddq_max))
     return SceneFacts(

@@ -9,9 +9,10 @@ import numpy as np
 import pinocchio as pin
 
 from reactive_dsl.errors import RobotModelError
-from reactive_dsl.robot.bundled import SCENE_PATH
+from reactive_dsl.robot.bundled import BUNDLED_FRAMES, SCENE_PATH
 from reactive_dsl.robot.camera import CameraIntrinsics
 from reactive_dsl.robot.loading import load
+from reactive_dsl.robot.plant import RobotConfig
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -52,8 +53,19 @@ class Robot:
         source: The robot file.
     """
 
-    def __init__(self, path: str | os.PathLike[str], tcp: str, elbow: str, camera: str | None):
-        loaded = load(path, {"tcp": tcp, "elbow": elbow, "camera": camera})
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        tcp: str | None,
+        elbow: str | None,
+        camera: str | None,
+        config: RobotConfig | None = None,
+    ):
+        loaded = load(path, {"tcp": tcp, "elbow": elbow, "camera": camera}, config)
+        #: What the product saw in the file (plant model, limits' sources, drives, frames).
+        self.arm = loaded.arm
+        #: Role -> the file's name of its frame (what the simulator's ground truth reads).
+        self.frame_names: dict[str, str] = {r: f.name for r, f in loaded.arm.frames.items()}
         self.model: pin.Model = loaded.model
         self.data: pin.Data = self.model.createData()
         self.source: Path = loaded.source
@@ -98,30 +110,41 @@ class Robot:
     @classmethod
     def bundled(cls) -> Robot:
         """The bundled Panda-like arm, read from the same scene MJCF the simulator loads."""
-        return cls(SCENE_PATH, "tcp", "elbow", "camera")
+        f = BUNDLED_FRAMES
+        return cls(SCENE_PATH, f["tcp"], f["elbow"], f["camera"])
 
     @classmethod
     def from_file(
         cls,
         path: str | os.PathLike[str],
-        tcp: str = "tcp",
-        elbow: str = "elbow",
+        tcp: str | None = None,
+        elbow: str | None = None,
         camera: str | None = "camera",
+        config: RobotConfig | None = None,
     ) -> Robot:
         """Load a user's MJCF (arm-only or a whole scene) or URDF.
 
         Args:
             path: ``.urdf`` for URDF, anything else is read as MJCF.
-            tcp: Site or body (URDF: link or frame) of the tool centre point.
-            elbow: Site or body of the elbow point.
+            tcp: Site or body (URDF: link) of the tool centre point; None: a site named
+                ``tcp``, else a flange site (``attachment_site``, ...), else the last body of
+                the arm.
+            elbow: Site or body of the elbow point; None: a site/body named ``elbow``, else the
+                body of the middle joint.
             camera: Site, body or ``<camera>`` of the eye-in-hand camera (OpenCV axes for sites
                 and bodies), or None. A missing frame under the default name ``camera`` means
                 the robot has no camera; any other missing name is an error.
+            config: ``.robot.toml`` contents (limits, ``home``, where names came from).
 
         Raises:
-            RobotModelError: Bad file or missing frame (the message names it).
+            RobotModelError: Bad file, missing frame, or a model that cannot be driven (the
+                message names the frame, joint or key).
         """
-        return cls(path, tcp, elbow, camera)
+        return cls(path, tcp, elbow, camera, config)
+
+    def frame_source(self, name: str) -> str:
+        """The file's name of a frame given by role or alias (for the simulator's truth)."""
+        return self.frame_names[self.frames[self.frame_index(name)]]
 
     def frame_selection(self, names: list[str]) -> list[tuple[int, int]]:
         """A selection for :meth:`update`'s ``frames``: refresh only these frames.

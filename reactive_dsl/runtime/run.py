@@ -19,7 +19,7 @@ import numpy as np
 
 from reactive_dsl.compile import CompileOptions
 from reactive_dsl.runtime.interpreter import Interpreter, Measurements
-from reactive_dsl.runtime.summary import RelaxedRows, Stats, Summary
+from reactive_dsl.runtime.summary import RelaxedRows, RobotEntry, RobotFrame, Stats, Summary
 from reactive_dsl.runtime.trace import PHASES, Trace
 
 SETTLE_AFTER_DONE_S = 0.5  # keep simulating briefly after the outcome, to see the arm stop
@@ -45,6 +45,9 @@ class RunConfig:
     scene: str | None = None  # MJCF scene to simulate (default: the bundled one)
     eye_camera: str = "camera"  # the scene's eye-in-hand camera
     placements: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    #: What ``robot.plant.describe`` made of a user's robot file (its plant is simulated);
+    #: None for the bundled scene (or ``scene``).
+    arm: Any = None
 
 
 @dataclass
@@ -85,6 +88,7 @@ def run_program(
         progress: called with the simulated time and the run's length now and then.
     """
     from reactive_dsl.robot import Robot
+    from reactive_dsl.robot.plant import ELBOW, TCP
     from reactive_dsl.runtime.perception_loop import PerceptionLoop
     from reactive_dsl.sim import Sim, load_scenario
 
@@ -92,7 +96,9 @@ def run_program(
     robot = robot or Robot.bundled()
     scenario = load_scenario(cfg.scenario)
     if sim is None:
-        extra = {} if cfg.scene is None else {"scene": cfg.scene}
+        extra: dict[str, Any] = {} if cfg.scene is None else {"scene": cfg.scene}
+        if cfg.arm is not None:
+            extra = {"arm": cfg.arm}
         sim = Sim(
             **extra,
             eye_camera=cfg.eye_camera,
@@ -113,7 +119,10 @@ def run_program(
         perception = PerceptionLoop(cfg.perception, sim, robot, target_name, cfg)
     duration = cfg.duration if cfg.duration is not None else tc.timeout + 2.0
     capacity = int(np.ceil(duration / sim.dt)) + 2
-    walls = [(w.body, "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
+    # The simulator's truth is read by the file's frame names (robot.frame_names): a site, a
+    # body or a camera, whatever the role was mapped to.
+    walls = [(robot.frame_source(w.body), "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
+    tcp_name, elbow_name = robot.frame_source(TCP), robot.frame_source(ELBOW)
     n_rows = tc.qp.m
     trace = Trace(capacity, robot.n, n_rows, len(walls))
     cam_spec = robot.camera
@@ -156,14 +165,13 @@ def run_program(
         if interp.force_estimate is not None:
             cols["force_est"][k] = interp.force_estimate
         # ground truth from the simulator
-        tcp = sim.site_position("tcp")
-        cols["tcp_true"][k] = tcp
-        cols["elbow_true"][k] = sim.site_position("elbow")
+        cols["tcp_true"][k] = sim.frame_position(tcp_name)
+        cols["elbow_true"][k] = sim.frame_position(elbow_name)
         if target_name is not None:
             obj = sim.body_position(target_name)
             cols["object_true"][k] = obj
         for j, (body, axis, sign, value) in enumerate(walls):
-            cols["wall_margin"][k, j] = sign * (sim.site_position(body)[axis] - value)
+            cols["wall_margin"][k, j] = sign * (sim.frame_position(body)[axis] - value)
         if cam_spec is not None and target_name is not None:
             cam_pos, cam_rot = sim.camera_pose()
             c = cam_rot.T @ (obj - cam_pos)
@@ -294,6 +302,24 @@ def summarise(
         seed=cfg.seed,
         relaxed=relaxed,
         fallback_cycles=int(np.count_nonzero(status == 2)),
+        robot=robot_entry(robot),
+    )
+
+
+def robot_entry(robot: Any) -> RobotEntry | None:
+    """``summary.json``'s ``robot``: file, joints, frames and the defaults that were used."""
+    arm = getattr(robot, "arm", None)
+    if arm is None:
+        return None
+    return RobotEntry(
+        name=arm.name,
+        file=arm.path.name,
+        joints=list(arm.joint_names),
+        frames={
+            r: RobotFrame(name=f.name, kind=f.kind, origin=f.origin) for r, f in arm.frames.items()
+        },
+        defaults=list(arm.defaults),
+        notes=list(arm.notes),
     )
 
 

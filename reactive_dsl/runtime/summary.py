@@ -36,6 +36,25 @@ class RelaxedRows(BaseModel):
     max_slack: float
 
 
+class RobotFrame(BaseModel):
+    """The file's frame a role was mapped to."""
+
+    name: str
+    kind: str  # "site", "body" or "camera"
+    origin: str  # where the choice came from ("--tcp", ".robot.toml [frames]", "default ...")
+
+
+class RobotEntry(BaseModel):
+    """The robot that ran: its file, joints, frames, and which quantities are defaults."""
+
+    name: str
+    file: str
+    joints: list[str]
+    frames: dict[str, RobotFrame]
+    defaults: list[str]  # e.g. "dq_max", "ddq_max", "home", "frames.tcp"
+    notes: list[str]  # what was chosen or assumed, as the run header said it
+
+
 class Summary(BaseModel):
     """Keys fixed by DESIGN.md first; the rest are extensions."""
 
@@ -65,3 +84,4 @@ class Summary(BaseModel):
     seed: int = 0
     relaxed: list[RelaxedRows] = []
     fallback_cycles: int = 0
+    robot: RobotEntry | None = None

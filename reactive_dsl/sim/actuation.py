@@ -37,6 +37,8 @@ class ArmServos:
         m, d: Model and data (``ctrl`` and ``actuator_force`` are viewed, not copied).
         scene_path: For messages.
         kp, kd: Servo gains per joint (default: the model's ``biasprm``); written into the model.
+        joints: The arm's joints in ``q`` order (default: every hinge actuator but the
+            gripper's, in actuator order).
 
     Raises:
         RobotModelError: No hinge actuators, not contiguous, or not of the servo form.
@@ -48,7 +50,8 @@ class ArmServos:
         actuators: Actuator ids, in ``q`` order.
         qadr, dofadr: ``qpos``/``qvel`` addresses of the joints.
         tau_max, kp, kd: Torque limits (N m) and gains, ``(n,)``.
-        ctrl, force: Views of the arm's rows of ``data.ctrl`` and ``data.actuator_force``.
+        ctrl, force: The arm's rows of ``data.ctrl`` and ``data.actuator_force`` (views when
+            the actuators are contiguous and in joint order, else buffers).
     """
 
     def __init__(
@@ -59,18 +62,29 @@ class ArmServos:
         scene_path: str,
         kp: ArrayLike | None = None,
         kd: ArrayLike | None = None,
+        joints: list[str] | None = None,
     ) -> None:
-        arm = [
-            a
-            for a in range(m.nu)
-            if m.actuator_trntype[a] == mj.mjtTrn.mjTRN_JOINT
-            and m.jnt_type[m.actuator_trnid[a, 0]] == mj.mjtJoint.mjJNT_HINGE
-            and mj.mj_id2name(m, mj.mjtObj.mjOBJ_ACTUATOR, a) != GRIPPER_ACTUATOR
-        ]
-        if not arm:
-            raise RobotModelError(f"{scene_path}: no hinge-joint actuators (arm servos)")
-        if arm != list(range(arm[0], arm[0] + len(arm))):
-            raise RobotModelError(f"{scene_path}: the arm's actuators are not contiguous")
+        if joints is None:  # every hinge actuator but the gripper, in actuator order
+            arm = [
+                a
+                for a in range(m.nu)
+                if m.actuator_trntype[a] == mj.mjtTrn.mjTRN_JOINT
+                and m.jnt_type[m.actuator_trnid[a, 0]] == mj.mjtJoint.mjJNT_HINGE
+                and mj.mj_id2name(m, mj.mjtObj.mjOBJ_ACTUATOR, a) != GRIPPER_ACTUATOR
+            ]
+            if not arm:
+                raise RobotModelError(f"{scene_path}: no hinge-joint actuators (arm servos)")
+        else:  # the given joints' actuators, in joint order
+            arm = []
+            for name in joints:
+                j = mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, name)
+                mine = [a for a in range(m.nu) if m.actuator_trntype[a] == mj.mjtTrn.mjTRN_JOINT
+                        and m.actuator_trnid[a, 0] == j]  # fmt: skip
+                if j < 0 or len(mine) != 1:
+                    raise RobotModelError(
+                        f"{scene_path}: joint '{name}' needs exactly one actuator (has {len(mine)})"
+                    )
+                arm.append(mine[0])
         for a in arm:
             name = mj.mj_id2name(m, mj.mjtObj.mjOBJ_ACTUATOR, a)
             ok = (
@@ -86,9 +100,9 @@ class ArmServos:
                 raise RobotModelError(
                     f"{scene_path}: actuator '{name}' is not an axis servo: expected "
                     '<general gainprm="1" biastype="affine" biasprm="0 -Kp -Kd" '
-                    'forcerange="-tau_max tau_max"> with gear 1 and no ctrlrange'
+                    'forcerange="-tau_max tau_max"> with gear 1 and no ctrlrange (a published '
+                    "model's actuators are converted when it is loaded with its ArmModel)"
                 )
-        act_slice = slice(arm[0], arm[-1] + 1)
         self.actuators = np.array(arm)
         self.joints = [int(m.actuator_trnid[a, 0]) for a in arm]
         self.n = len(arm)
@@ -104,14 +118,35 @@ class ArmServos:
                 m.actuator_biasprm[arm, col] = -g
         self.kp = -m.actuator_biasprm[arm, 1].astype(float)
         self.kd = -m.actuator_biasprm[arm, 2].astype(float)
-        self.ctrl = d.ctrl[act_slice]
-        self.force = d.actuator_force[act_slice]
+        self._d = d
+        # Contiguous, ordered actuators (the usual case): views into MjData, nothing to copy.
+        self._contiguous = arm == list(range(arm[0], arm[0] + len(arm)))
+        if self._contiguous:
+            act_slice = slice(arm[0], arm[-1] + 1)
+            self.ctrl = d.ctrl[act_slice]
+            self._force = d.actuator_force[act_slice]
+        else:  # scattered: buffers copied to/from MjData (no allocation per cycle)
+            self.ctrl = np.zeros(self.n)
+            self._force = np.zeros(self.n)
         self._inc = np.zeros(self.n)
         self._tmp = np.zeros(self.n)
+
+    @property
+    def force(self) -> np.ndarray:
+        """The arm's actuator forces (after saturation) of the last substep, N m."""
+        if not self._contiguous:
+            np.take(self._d.actuator_force, self.actuators, out=self._force)
+        return self._force
+
+    def flush(self) -> None:
+        """Write the command buffer into ``data.ctrl`` (a no-op for the usual views)."""
+        if not self._contiguous:
+            self._d.ctrl[self.actuators] = self.ctrl
 
     def hold(self, d: Any) -> None:
         """Hold the current pose: ``ctrl = g(q0) + Kp q0`` (so ``tau = g(q0)`` at rest)."""
         self.ctrl[:] = d.qfrc_bias[self.dofadr] + self.kp * d.qpos[self.qadr]
+        self.flush()
 
     def command(
         self, q_ref: ArrayLike, dq_ref: ArrayLike, tau_ff: ArrayLike, substeps: int, h: float
@@ -135,10 +170,12 @@ class ArmServos:
         ctrl -= tmp
         if not math.isfinite(ctrl @ inc):  # NaN or inf anywhere (or 1e154 overflow)
             raise ValueError("non-finite servo command (q_ref, dq_ref or tau_ff)")
+        self.flush()
 
     def advance(self) -> None:
         """Walk the servo reference one physics substep along ``dq_ref``."""
         self.ctrl += self._inc
+        self.flush()
 
     def torque_violation(self) -> bool:
         """Some servo demanded more than its limit in the last substep (and was clipped)."""

@@ -77,6 +77,9 @@ class Sim:
         kd: Servo damping per arm joint, N m s/rad (default: the scene's ``biasprm``).
         eye_camera: Name of the eye-in-hand ``<camera>`` (and of the site with its OpenCV pose,
             if the scene has one).
+        arm: A :class:`reactive_dsl.robot.plant.ArmModel` (what ``plant.describe`` made of a
+            robot file): the plant is its converted model (published actuators as axis
+            servos, a URDF in the bundled world), the arm its joints, ``reset`` its start pose.
         placements: Start positions (world, m) of free bodies, e.g. ``{"orange": (0.45,
             0.25, 0.04)}``, applied by every :meth:`reset` instead of the keyframe's.
 
@@ -113,14 +116,20 @@ class Sim:
         kd: ArrayLike | None = None,
         placements: dict[str, ArrayLike] | None = None,
         eye_camera: str = EYE_CAMERA,
+        arm: Any = None,
     ) -> None:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
         self._mj = mujoco
-        try:
-            m = mujoco.MjModel.from_xml_path(str(scene))
-        except ValueError as e:
-            raise RobotModelError(f"{scene}: cannot load the scene: {e}") from e
+        self.arm = arm
+        if arm is not None:  # a described robot file: its plant, actuators already servos
+            m = arm.compile()
+            scene = arm.path
+        else:
+            try:
+                m = mujoco.MjModel.from_xml_path(str(scene))
+            except ValueError as e:
+                raise RobotModelError(f"{scene}: cannot load the scene: {e}") from e
         m.opt.timestep = PHYSICS_DT
         self.model = m
         self.data = d = mujoco.MjData(m)
@@ -135,7 +144,8 @@ class Sim:
         if q_noise_std < 0.0 or dq_noise_std < 0.0:
             raise ValueError("noise standard deviations must be >= 0")
 
-        self._servos = servos = ArmServos(mujoco, m, d, self.scene_path, kp, kd)
+        joints = list(arm.joint_names) if arm is not None else None
+        self._servos = servos = ArmServos(mujoco, m, d, self.scene_path, kp, kd, joints)
         self.n = servos.n
         self.joint_names = servos.joint_names
         self.tau_max = servos.tau_max
@@ -239,7 +249,8 @@ class Sim:
         return self._k * self.dt
 
     def reset(self, q0: ArrayLike | None = None) -> Measured:
-        """Back to keyframe ``home`` at ``t = 0`` (arm at ``q0`` if given, at rest).
+        """Back to keyframe ``home`` at ``t = 0`` (arm at ``q0`` if given, at rest); with an
+        ``arm``, to its keyframe and start pose (``q_home``) instead.
 
         The servos start holding the start pose with gravity compensated, so the first
         measured torques are the holding torques.
@@ -251,7 +262,12 @@ class Sim:
             The measurement at ``t = 0``.
         """
         mj, m, d = self._mj, self.model, self.data
-        key = mj.mj_name2id(m, mj.mjtObj.mjOBJ_KEY, "home")
+        if self.arm is not None:  # the described start: its keyframe, its home pose
+            key = self.arm.key_id
+            if q0 is None:
+                q0 = self.arm.q_home
+        else:
+            key = mj.mj_name2id(m, mj.mjtObj.mjOBJ_KEY, "home")
         if key >= 0:
             mj.mj_resetDataKeyframe(m, d, key)
         else:
@@ -345,6 +361,20 @@ class Sim:
     def site_position(self, name: str) -> FloatArray:
         """World position of site ``name``, ``(3,)``, m (a copy)."""
         return self.data.site_xpos[self._id(self._mj.mjtObj.mjOBJ_SITE, name, "site")].copy()
+
+    def frame_position(self, name: str) -> FloatArray:
+        """World position of a frame by the scene's name: a site, else a body's origin, else a
+        ``<camera>``, ``(3,)``, m (a copy). This is how a role's frame (a robot's
+        ``frame_names``) is read, whatever kind the file made it."""
+        O = self._mj.mjtObj
+        if name in self._names[O.mjOBJ_SITE]:
+            return self.data.site_xpos[self._names[O.mjOBJ_SITE][name]].copy()
+        if name in self._names[O.mjOBJ_BODY]:
+            return self.data.xpos[self._names[O.mjOBJ_BODY][name]].copy()
+        if name in self._names[O.mjOBJ_CAMERA]:
+            return self.data.cam_xpos[self._names[O.mjOBJ_CAMERA][name]].copy()
+        shown = ", ".join(sorted(k for k in self._names[O.mjOBJ_SITE] if k))
+        raise KeyError(f"the scene has no site, body or camera '{name}' (sites: {shown})")
 
     def body_position(self, name: str) -> FloatArray:
         """World position of body ``name``'s frame origin, ``(3,)``, m (a copy)."""

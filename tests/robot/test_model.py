@@ -203,6 +203,7 @@ def test_urdf_robot(tmp_path) -> None:
     np.testing.assert_allclose(r.friction_viscous, [0.3, 0])
     np.testing.assert_allclose(r.friction_coulomb, [0.2, 0])
     r.update(np.zeros(2), np.zeros(2))
-    np.testing.assert_allclose(r.pos[r.frame_index("tcp")], [0.4, 0, 0.4], atol=1e-12)
+    # a URDF stands in the bundled world, its base where the bundled arm's is: (0, 0.4, 0)
+    np.testing.assert_allclose(r.pos[r.frame_index("tcp")], [0.4, 0.4, 0.4], atol=1e-12)
     with pytest.raises(RobotModelError, match="'hand' for the tcp"):
         Robot.from_file(p, tcp="hand", elbow="l2")

@@ -28,14 +28,28 @@ class JointInvariantBounds(Family):
         q_min = np.asarray(r.q_min, dtype=float) + self.position_margin
         q_max = np.asarray(r.q_max, dtype=float) - self.position_margin
         dq_max = np.asarray(r.dq_max, dtype=float) * (1.0 - self.velocity_margin)
-        return invariance.invariant_accel_bounds(
-            ctx.q, ctx.dq, q_min, q_max, dq_max, r.ddq_max, ctx.Ts
-        )
+        ddq_max = np.asarray(r.ddq_max, dtype=float)
+        limited = np.isfinite(q_min) & np.isfinite(q_max)
+        if limited.all():
+            return invariance.invariant_accel_bounds(
+                ctx.q, ctx.dq, q_min, q_max, dq_max, ddq_max, ctx.Ts
+            )
+        # A continuous joint (no range) has no position condition in its set: only the
+        # velocity box and |q̈| <= q̈_max of eq. (3) (a finite stand-in keeps the graph NaN-free;
+        # its position branch is never read).
+        far = np.where(limited, 0.0, 1.0)
+        lo_b, hi_b = invariance.invariant_accel_bounds(
+            ctx.q, ctx.dq, np.where(limited, q_min, -1.0), np.where(limited, q_max, 1.0),
+            dq_max, ddq_max, ctx.Ts,
+        )  # fmt: skip
+        lo_v, hi_v = invariance.velocity_accel_bounds(ctx.dq, dq_max, ddq_max, ctx.Ts)
+        pick = ca.DM(far)
+        return ca.if_else(pick, lo_v, lo_b), ca.if_else(pick, hi_v, hi_b)
 
     def parameters(self) -> dict:
         return {
             "joints": "all",
-            "limits": "q, dq, ddq from the robot model",
+            "limits": "q, dq, ddq from the robot model (no q rows for continuous joints)",
             "position_margin_rad": self.position_margin,
             "velocity_margin_share": self.velocity_margin,
         }
