@@ -130,6 +130,7 @@ class ArmServos:
             self._force = np.zeros(self.n)
         self._inc = np.zeros(self.n)
         self._tmp = np.zeros(self.n)
+        self._dem = np.zeros(self.n)
 
     @property
     def force(self) -> np.ndarray:
@@ -176,6 +177,20 @@ class ArmServos:
         """Walk the servo reference one physics substep along ``dq_ref``."""
         self.ctrl += self._inc
         self.flush()
+
+    def demand_excess(self, d: Any) -> float:
+        """Largest ``|demanded| - tau_max`` now, N m: the servo law (feed-forward plus PD terms)
+        at the current state, before the actuator clips it (``ctrl - Kp q - Kd dq``)."""
+        tmp, dem = self._tmp, self._dem
+        np.take(d.qpos, self.qadr, out=tmp)
+        tmp *= self.kp
+        np.subtract(self.ctrl, tmp, out=dem)
+        np.take(d.qvel, self.dofadr, out=tmp)
+        tmp *= self.kd
+        dem -= tmp
+        np.abs(dem, out=dem)
+        dem -= self.tau_max
+        return float(dem.max())
 
     def torque_violation(self) -> bool:
         """Some servo demanded more than its limit in the last substep (and was clipped)."""
