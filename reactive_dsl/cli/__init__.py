@@ -25,6 +25,7 @@ from reactive_dsl.cli import (  # one per line: each command is one module
     lint,
     lsp,
     reproduce,
+    robot,
     run,
     sweep,
 )
@@ -75,6 +76,7 @@ app.command("init")(init.init_cmd)
 app.command("lsp")(lsp.lsp_cmd)
 app.command("sweep")(sweep.sweep_cmd)
 app.command("export")(export.export_cmd)
+app.command("robot")(robot.robot_cmd)
 
 
 def main() -> None:

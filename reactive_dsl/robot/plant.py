@@ -666,7 +666,7 @@ class _View:
                 how = "axis servo as written (ctrl = tau_ff + Kp q_ref + Kd dq_ref)"
                 return Drive(jn, an, "servo", -b1, -b2, how)
             if gain > 0 and abs(b1 + gain) <= 1e-9 * gain:
-                kp, kd = g2 * gain, -g2 * b2
+                kp, kd = g2 * gain, max(0.0, -g2 * b2)
                 how = f"position servo Kp {kp:g}, Kd {kd:g}, plus the feed-forward torque"
                 return Drive(jn, an, "position", kp, kd, how)
             if gain > 0 and b1 == 0.0 and abs(b2 + gain) <= 1e-9 * gain:
@@ -676,7 +676,7 @@ class _View:
                        "damped) added, plus the feed-forward torque")  # fmt: skip
                 return Drive(jn, an, "velocity", kp, kd, how)
         if fixed and affine and dyn == Dy.mjDYN_INTEGRATOR and gain > 0:
-            kp, kd = g2 * gain, -g2 * b2
+            kp, kd = g2 * gain, max(0.0, -g2 * b2)
             how = (f"integrated-velocity servo run as a position servo Kp {kp:g}, Kd {kd:g}, "
                    "plus the feed-forward torque")  # fmt: skip
             return Drive(jn, an, "intvelocity", kp, kd, how)

@@ -258,10 +258,9 @@ class EpisodeRunner:
         choice = self._robot(config)
         program = self._program(config)
         cfg = config.run_config()
-        if choice.scene is None:
-            raise ReactiveDSLError(f"{choice.path} is a URDF: an episode simulates an MJCF scene")
         if "scene" not in config.options and not choice.bundled:
             cfg.scene = str(choice.scene)
+            cfg.arm = choice.arm  # the described plant (published actuators as servos)
         if "eye_camera" not in config.options:
             cfg.eye_camera = choice.frames.get("camera") or "camera"
         opts = compile_options(cfg)
