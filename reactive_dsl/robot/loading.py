@@ -36,6 +36,8 @@ from reactive_dsl.robot.plant import (
 __all__ = ["DEFAULT_CAMERA", "DEFAULT_DDQ_MAX", "DEFAULT_DQ_MAX", "ROLES", "LoadedRobot", "load"]
 
 DEFAULT_CAMERA = CameraIntrinsics.from_fovy(320, 240, 60.0)
+#: Name prefix of the placeholder joints that keep Pinocchio's placements of rigid chains.
+RIGID_PREFIX = "__rigid_body"
 
 
 @dataclass
@@ -147,10 +149,11 @@ def from_arm(arm: ArmModel) -> LoadedRobot:
     by_name = {n: j for j, n in joint_name.items()}
     for jid in range(1, full.njoints):
         jn = full.names[jid]
-        mj = by_name[jn]
         iq = full.joints[jid].idx_q
-        if full.joints[jid].nq == 1:
-            q_ref[iq] = md.qpos[mm.jnt_qposadr[mj]]
+        if jn.startswith(RIGID_PREFIX):  # a placeholder of _subtree_xml: locked at 0
+            q_ref[iq] = 0.0
+        elif full.joints[jid].nq == 1:
+            q_ref[iq] = md.qpos[mm.jnt_qposadr[by_name[jn]]]
         if jn not in arm_names:
             lock.append(jid)
     model = pin.buildReducedModel(full, lock, q_ref) if lock else full
@@ -200,6 +203,11 @@ def _subtree_xml(mm, md, root: int, frames, joint_name: dict[int, str]) -> str:
                 f'{ind}  <inertial pos="{_fmt(mm.body_ipos[b])}" quat="{_fmt(mm.body_iquat[b])}"'
                 f' mass="{float(mm.body_mass[b])!r}" diaginertia="{_fmt(mm.body_inertia[b])}"/>'
             )
+        if b != root and mm.body_jntnum[b] == 0 and mm.body_jntnum[mm.body_parentid[b]] == 0:
+            # Pinocchio (4.1) drops the placement of a jointless body whose parent is jointless
+            # too (e.g. a flange body then a hand body): a placeholder joint, locked at 0 by
+            # the caller, keeps the chain's placements (measured: 0.107 m lost otherwise).
+            lines.append(f'{ind}  <joint name="{RIGID_PREFIX}{b}" type="hinge" axis="0 0 1"/>')
         for j in range(mm.body_jntadr[b], mm.body_jntadr[b] + mm.body_jntnum[b]):
             jt = int(mm.jnt_type[j])
             if jt == mujoco.mjtJoint.mjJNT_FREE:

@@ -51,8 +51,8 @@ TCP, ELBOW, CAMERA = "tcp", "elbow", "camera"
 ROLES = (TCP, ELBOW, CAMERA)
 #: Site names taken as the TCP when neither a ``tcp`` site nor a mapping exists (in order).
 FLANGE_SITES = (
-    "attachment_site", "pinch_site", "tool0", "flange", "ee_site", "end_effector",
-    "eef_site", "grip_site", "tool_site",
+    "attachment_site", "pinch_site", "link_tcp", "tool0", "flange", "ee_site",
+    "end_effector", "eef_site", "grip_site", "tool_site",
 )  # fmt: skip
 #: Defaults when neither the file nor ``.robot.toml [limits]`` states a limit.
 DEFAULT_DQ_MAX = 2.0  # rad/s

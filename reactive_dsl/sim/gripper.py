@@ -3,7 +3,8 @@
 The actuator named ``gripper`` maps a command of 0 (open) .. 1 (closed) onto its
 ``ctrlrange="closed open"``; fingers coupled to the driven one by a joint equality count as
 fingers too (for the measured opening and for :meth:`Gripper.holds`). A scene without such an
-actuator has no gripper (commands are ignored, the opening reads 0).
+actuator, or whose ``gripper`` drives a tendon (a published hand's own convention), has no
+gripper here (commands are ignored, the opening reads 0).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ class Gripper:
 
     def __init__(self, mj: Any, m: Any, scene_path: str) -> None:
         a = mj.mj_name2id(m, mj.mjtObj.mjOBJ_ACTUATOR, GRIPPER_ACTUATOR)
+        if a >= 0 and m.actuator_trntype[a] != mj.mjtTrn.mjTRN_JOINT:
+            a = -1  # e.g. a published hand on a tendon: not this finger-servo convention
         self.act = a
         self.finger_joints: list[int] = []
         self.finger_geoms: list[set[int]] = []

@@ -50,6 +50,29 @@ def test_each_published_form_is_read_as_written(name: str) -> None:
     assert np.all(arm.tau_max > 0) and np.all(np.isfinite(arm.tau_max))
 
 
+@pytest.mark.parametrize("name", sorted([*FORMS, "velocity7.xml"]))
+def test_the_controllers_frames_are_the_plants(name: str) -> None:
+    """Pinocchio's model (built from the plant's arm subtree) and MuJoCo's plant agree on every
+    role frame and the mass matrix, at random configurations (velocity7 has a flange body and a
+    hand body in a row, which Pinocchio's MJCF parser alone misplaces)."""
+    robot = choose_robot(MODELS / name).robot
+    sim = Sim(arm=robot.arm)
+    rng = np.random.default_rng(1)
+    lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.pi)
+    hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.pi)
+    for _ in range(5):
+        meas = sim.reset(rng.uniform(lo, hi))
+        robot.update(meas.q, np.zeros(robot.n))
+        for role, file_name in robot.frame_names.items():
+            np.testing.assert_allclose(
+                robot.pos[robot.frame_index(role)], sim.frame_position(file_name), atol=1e-9
+            )
+        M = np.zeros((sim.model.nv, sim.model.nv))
+        mujoco.mj_fullM(sim.model, sim.data, M)
+        dofs = [sim.model.jnt_dofadr[j] for j in robot.arm.joint_ids]
+        np.testing.assert_allclose(robot.M, M[np.ix_(dofs, dofs)], atol=1e-6)
+
+
 def test_velocity_and_intvelocity_actuators() -> None:
     arm = describe(MODELS / "velocity7.xml")
     assert [d.form for d in arm.drives] == ["velocity"] * 6 + ["intvelocity"]

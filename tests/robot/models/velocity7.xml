@@ -1,5 +1,6 @@
 <!-- Test model: velocity actuators (<velocity kv=...>, forcerange) on joints 1-6 and an
-     integrated-velocity actuator (<intvelocity kp=...>) on joint 7; a "pinch_site" on the hand.
+     integrated-velocity actuator (<intvelocity kp=...>) on joint 7; a "pinch_site" on a hand
+     mounted on a flange body (two rigid bodies in a row, as published hands are).
      Written for reactive_dsl's tests. -->
 <mujoco model="velocity7">
   <compiler angle="radian" autolimits="true"/>
@@ -38,7 +39,7 @@
                     <inertial pos="0 0 0.0225" mass="0.5" diaginertia="0.00108 0.00108 0.00040"/>
                     <joint name="joint7" axis="0 0 1" range="-3.05 3.05"/>
                     <geom type="capsule" fromto="0 0 0 0 0 0.045" size="0.04"/>
-                    <body name="hand" pos="0 0 0.045"><inertial pos="0 0 0.04" mass="0.6" diaginertia="0.001 0.001 0.001"/><site name="pinch_site" pos="0 0 0.1"/></body>
+                    <body name="flange" pos="0 0 0.025"><body name="hand" pos="0 0 0.02" quat="0.9238795 0 0 -0.3826834"><inertial pos="0 0 0.04" mass="0.6" diaginertia="0.001 0.001 0.001"/><site name="pinch_site" pos="0 0 0.1"/></body></body>
                   </body>
                 </body>
               </body>
