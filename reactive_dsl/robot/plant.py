@@ -243,7 +243,29 @@ def _load_spec(p: Path, notes: list[str]) -> tuple[Any, str]:
         spec.compiler.boundmass = 1e-6
         spec.compiler.boundinertia = 1e-10
     _drop_missing_meshes(mujoco, spec, p, notes)
+    _drop_missing_textures(spec, p, notes)
     return spec, "urdf" if urdf else "mjcf"
+
+
+def _drop_missing_textures(spec: Any, p: Path, notes: list[str]) -> None:
+    """Texture files that are missing (published models ship them beside the XML) are
+    dropped with the materials' references to them: plain colours remain (said once)."""
+    texdir = spec.compiler.texturedir or ""
+    missing = set()
+    for tex in list(spec.textures):
+        f = tex.file or ""
+        if f and not (Path(f) if os.path.isabs(f) else p.parent / texdir / f).is_file():
+            missing.add(tex.name)
+    if not missing:
+        return
+    for mat in spec.materials:
+        names = list(mat.textures)
+        if any(t in missing for t in names):
+            mat.textures = ["" if t in missing else t for t in names]
+    for tex in list(spec.textures):
+        if tex.name in missing:
+            spec.delete(tex)
+    notes.append(f"{len(missing)} texture file(s) not found: drawn in plain colours")
 
 
 def _drop_missing_meshes(mj: Any, spec: Any, p: Path, notes: list[str]) -> None:

@@ -73,6 +73,14 @@ def test_the_controllers_frames_are_the_plants(name: str) -> None:
         np.testing.assert_allclose(robot.M, M[np.ix_(dofs, dofs)], atol=1e-6)
 
 
+def test_missing_meshes_and_textures_are_no_error() -> None:
+    arm = describe(MODELS / "servo7_frcrange.xml")  # names link1.obj and skin.png, not here
+    assert any("1 mesh file(s) not found" in n for n in arm.notes)
+    assert any("1 texture file(s) not found" in n for n in arm.notes)
+    with pytest.raises(ValueError, match="link1.obj|skin.png"):
+        mujoco.MjModel.from_xml_path(str(MODELS / "servo7_frcrange.xml"))
+
+
 def test_velocity_and_intvelocity_actuators() -> None:
     arm = describe(MODELS / "velocity7.xml")
     assert [d.form for d in arm.drives] == ["velocity"] * 6 + ["intvelocity"]

@@ -1,7 +1,8 @@
 <!-- Test model: position servos written as <general gainprm="Kp" biastype="affine"
      biasprm="0 -Kp -Kd">, each with a ctrlrange and no forcerange; the torque limits are the
      joints' actuatorfrcrange (as one published 7-DOF arm keeps them). Flange site
-     "attachment_site", keyframe "home". Written for reactive_dsl's tests. -->
+     "attachment_site", keyframe "home". Like a published model without its assets, it names a
+     visual mesh and a texture whose files are not here. Written for reactive_dsl's tests. -->
 <mujoco model="servo7_frcrange">
   <compiler angle="radian" autolimits="true"/>
   <option integrator="implicitfast"/>
@@ -20,6 +21,11 @@
       </default>
     </default>
   </default>
+  <asset>
+    <texture name="skin" file="textures/skin.png" type="2d"/>
+    <material name="skin"><layer role="rgb" texture="skin"/></material>
+    <mesh name="link1_visual" file="link1.obj"/>
+  </asset>
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1"/>
     <body name="base" childclass="arm">
@@ -28,6 +34,7 @@
       <body name="link1" pos="0 0 0.1575">
         <inertial pos="0 0 0.1013" mass="4.0" diaginertia="0.01467 0.01467 0.00980"/>
         <joint name="joint1" class="big" axis="0 0 1" range="-2.96 2.96"/>
+        <geom type="mesh" mesh="link1_visual" material="skin" group="2"/>
         <geom type="capsule" fromto="0 0 0 0 0 0.2025" size="0.07"/>
         <body name="link2" pos="0 0 0.2025">
           <inertial pos="0 0 0.1022" mass="4.0" diaginertia="0.01494 0.01494 0.00980"/>
