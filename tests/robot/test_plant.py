@@ -77,7 +77,7 @@ def test_missing_meshes_and_textures_are_no_error() -> None:
     arm = describe(MODELS / "servo7_frcrange.xml")  # names link1.obj and skin.png, not here
     assert any("1 mesh file(s) not found" in n for n in arm.notes)
     assert any("1 texture file(s) not found" in n for n in arm.notes)
-    with pytest.raises(ValueError, match="link1.obj|skin.png"):
+    with pytest.raises(ValueError, match=r"link1\.obj|skin\.png"):
         mujoco.MjModel.from_xml_path(str(MODELS / "servo7_frcrange.xml"))
 
 
