@@ -248,8 +248,10 @@ class _Replay:
         self.fingers = self._fingers()
         self.ext_cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "external")
         self.eye_cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, eye)
-        if self.eye_cam < 0:
-            raise RenderError(f"the scene has no eye-in-hand <camera name='{eye}'>")
+        if self.eye_cam < 0:  # a robot without a camera: the external view alone
+            self.eye_size, self.eye_fovy, self.eye_f = (0, 0), 0.0, 0.0
+            self.ext_fovy = float(m.cam_fovy[self.ext_cam]) if self.ext_cam >= 0 else 45.0
+            return
         w, h = (int(v) for v in m.cam_resolution[self.eye_cam])
         self.eye_size = (w, h) if w > 1 and h > 1 else (320, 240)
         self.eye_fovy = float(m.cam_fovy[self.eye_cam])
@@ -338,7 +340,7 @@ def write_video(
     width, height = (int(v) for v in size)
     ext = _renderer(mj, rp.model, width, height)
     try:
-        eye = _renderer(mj, rp.model, *rp.eye_size)
+        eye = _renderer(mj, rp.model, *rp.eye_size) if rp.eye_cam >= 0 else None
     except RenderError:
         ext.close()
         raise
@@ -347,7 +349,7 @@ def write_video(
     eye_opt = mj.MjvOption()
     eye_opt.geomgroup[3] = 0
     eye_opt.sitegroup[:] = 0
-    scale = height / rp.eye_size[1]
+    scale = height / rp.eye_size[1] if eye is not None else 0.0
     eye_w = round(rp.eye_size[0] * scale)
     frame_size = (width + eye_w, height)
     out_path = Path(out_path)
@@ -355,7 +357,8 @@ def write_video(
     writer = cv2.VideoWriter(str(out_path), cv2.VideoWriter_fourcc(*"mp4v"), fps, frame_size)
     if not writer.isOpened():
         ext.close()
-        eye.close()
+        if eye is not None:
+            eye.close()
         raise RenderError(f"cannot open an mp4v video writer for {out_path}")
     lo, hi = _workspace(trace)
     walls = _walls(program)
@@ -370,12 +373,15 @@ def write_video(
             ext.update_scene(rp.data, camera=rp.ext_cam, scene_option=ext_opt)
             _add_wall_geoms(mj, ext.scene, [(c, h) for c, h, _ in boxes])
             left = cv2.cvtColor(ext.render(), cv2.COLOR_RGB2BGR)
-            eye.update_scene(rp.data, camera=rp.eye_cam, scene_option=eye_opt)
-            right = cv2.cvtColor(eye.render(), cv2.COLOR_RGB2BGR)
-            right = cv2.resize(right, (eye_w, height), interpolation=cv2.INTER_LINEAR)
             _overlay_external(cv2, left, rp, trace, k, boxes, has)
-            _overlay_eye(cv2, right, rp, trace, k, walls, lo, hi, margin, scale, has)
-            writer.write(np.ascontiguousarray(np.hstack([left, right])))
+            if eye is None:
+                writer.write(np.ascontiguousarray(left))
+            else:
+                eye.update_scene(rp.data, camera=rp.eye_cam, scene_option=eye_opt)
+                right = cv2.cvtColor(eye.render(), cv2.COLOR_RGB2BGR)
+                right = cv2.resize(right, (eye_w, height), interpolation=cv2.INTER_LINEAR)
+                _overlay_eye(cv2, right, rp, trace, k, walls, lo, hi, margin, scale, has)
+                writer.write(np.ascontiguousarray(np.hstack([left, right])))
             if progress is not None and i % 10 == 0:
                 progress(i, len(frames))
     except RenderError:
@@ -385,7 +391,8 @@ def write_video(
     finally:
         writer.release()
         ext.close()
-        eye.close()
+        if eye is not None:
+            eye.close()
     if progress is not None:
         progress(len(frames), len(frames))
     return VideoInfo(out_path, len(frames), fps, frame_size, time.perf_counter() - t0)

@@ -252,3 +252,12 @@ def test_home_from_the_sidecar_and_when_it_is_not_used(tmp_path: Path) -> None:
     # the embedding API reads no sidecar: a URDF without keyframe starts at zero, said so
     r = Robot.from_file(MODELS / "six.urdf")
     assert r.arm.home_source.startswith("default") and "home" in r.arm.defaults
+
+
+def test_the_video_of_an_arm_without_camera_is_the_external_view(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["run", "-", "--robot", str(MODELS / "motor7.xml"), "--perception",
+                              "truth", "--duration", "0.5", "--out", str(tmp_path)],
+                        input="reach [0.5, 0.55, 0.55]\n")  # fmt: skip
+    assert res.exit_code in (0, 1), res.output  # 0.5 s is too short to arrive: no matter
+    assert "wrote" in res.output and "run.mp4" in res.output, res.output
+    assert "not rendered" not in res.output
