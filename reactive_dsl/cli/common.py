@@ -262,23 +262,16 @@ CameraOpt = Annotated[
 
 
 def choose(robot: Path | None, tcp: str | None, elbow: str | None, camera: str | None):
-    """:func:`reactive_dsl.robot.choice.choose_robot` plus what a task needs of any arm: the
-    ONE model check ``lint``, ``explain`` and ``run`` share (so lint never says ok for a model
-    run refuses). Raises RobotModelError on bad input."""
-    from reactive_dsl.compile.families.task import TASK_DIM
-    from reactive_dsl.errors import RobotModelError
+    """:func:`reactive_dsl.robot.choice.choose_robot`: the ONE model check ``lint``,
+    ``explain``, ``robot`` and ``run`` share (so lint never says ok for a model run refuses).
+    Raises RobotModelError on bad input."""
     from reactive_dsl.robot.choice import choose_robot
 
     if robot is None and (tcp or elbow or camera):
+        from reactive_dsl.errors import RobotModelError
+
         raise RobotModelError("--tcp/--elbow/--camera name frames of a --robot file")
-    choice = choose_robot(robot, tcp, elbow, camera)
-    if choice.robot.n < TASK_DIM:
-        raise RobotModelError(
-            f"{choice.path}: the arm has {choice.robot.n} joints; a task controls the TCP's "
-            f"position and orientation ({TASK_DIM} degrees of freedom), so it needs at least "
-            f"{TASK_DIM} (joints: {', '.join(choice.robot.joint_names)})"
-        )
-    return choice
+    return choose_robot(robot, tcp, elbow, camera)
 
 
 def facts_of(choice):

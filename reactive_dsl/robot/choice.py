@@ -31,7 +31,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from reactive_dsl.errors import RobotModelError
 from reactive_dsl.robot.bundled import BUNDLED_FRAMES, SCENE_PATH
 from reactive_dsl.robot.model import Robot
-from reactive_dsl.robot.plant import ROLES, ArmModel, RobotConfig
+from reactive_dsl.robot.plant import ROLES, TASK_DOF, ArmModel, RobotConfig
 
 
 class _Frames(BaseModel):
@@ -121,8 +121,9 @@ def choose_robot(
     """The bundled arm (``path`` None) or a user's robot file with its frames and limits.
 
     Raises:
-        RobotModelError: Missing or bad file, bad sidecar, a frame the file lacks, or a model
-            that cannot be driven (the same check ``rtask lint`` and ``rtask run`` use).
+        RobotModelError: Missing or bad file, bad sidecar, a frame the file lacks, a model
+            that cannot be driven, or fewer joints than a task needs (the one check ``rtask
+            lint``, ``robot``, ``run`` and episodes share).
     """
     if path is None:
         robot = Robot.bundled()
@@ -138,5 +139,11 @@ def choose_robot(
     camera_name = cfg.frames.get("camera", "camera")
     robot = Robot.from_file(p, tcp=cfg.frames.get("tcp"), elbow=cfg.frames.get("elbow"),
                             camera=camera_name, config=cfg)  # fmt: skip
+    if robot.n < TASK_DOF:
+        raise RobotModelError(
+            f"{p}: the arm has {robot.n} joints; a task controls the TCP's position and "
+            f"orientation ({TASK_DOF} degrees of freedom), so it needs at least {TASK_DOF} "
+            f"(joints: {', '.join(robot.joint_names)})"
+        )
     frames: dict[str, str | None] = {r: robot.frame_names.get(r) for r in ROLES}
     return RobotChoice(robot, p, p, frames, robot.arm)

@@ -54,6 +54,9 @@ FLANGE_SITES = (
     "attachment_site", "pinch_site", "link_tcp", "tool0", "flange", "ee_site",
     "end_effector", "eef_site", "grip_site", "tool_site",
 )  # fmt: skip
+#: Degrees of freedom a task controls: the TCP's position and orientation (the compiler's
+#: TASK_DIM; a test keeps them equal). An arm with fewer joints is refused.
+TASK_DOF = 6
 #: Defaults when neither the file nor ``.robot.toml [limits]`` states a limit.
 DEFAULT_DQ_MAX = 2.0  # rad/s
 DEFAULT_DDQ_MAX = 10.0  # rad/s^2

@@ -101,7 +101,9 @@ class EpisodeConfig(BaseModel):
     @field_validator("frames")
     @classmethod
     def _frame_roles(cls, v: dict[str, str]) -> dict[str, str]:
-        bad = set(v) - {"tcp", "elbow", "camera"}
+        from reactive_dsl.robot.plant import ROLES
+
+        bad = set(v) - set(ROLES)
         if bad:
             raise ValueError(f"frames are tcp, elbow, camera; not {', '.join(sorted(bad))}")
         return v
@@ -222,12 +224,12 @@ class EpisodeRunner:
 
     def _robot(self, config: EpisodeConfig) -> Any:
         from reactive_dsl.robot.choice import choose_robot
+        from reactive_dsl.robot.plant import ROLES
 
         f = config.frames
-        key = (config.robot, f.get("tcp"), f.get("elbow"), f.get("camera"))
-        return self._robots.get_or(
-            key, lambda: choose_robot(config.robot, f.get("tcp"), f.get("elbow"), f.get("camera"))
-        )
+        names = tuple(f.get(role) for role in ROLES)  # tcp, elbow, camera: the file's names
+        key = (config.robot, *names)
+        return self._robots.get_or(key, lambda: choose_robot(config.robot, *names))
 
     def _program(self, config: EpisodeConfig) -> Any:
         from reactive_dsl.language import check

@@ -19,6 +19,7 @@ from reactive_dsl.compile.compiler import ANGULAR_ACCEL_RAD_S2, ANGULAR_SPEED_RA
 from reactive_dsl.control.otg import TaskOTG
 from reactive_dsl.errors import TaskRuntimeError
 from reactive_dsl.language.defaults import APPROACH_HEIGHT_M
+from reactive_dsl.robot.plant import TCP
 from reactive_dsl.runtime.cycle import TASK_DIM, CycleFunctions
 
 LIFT_HEIGHT_M = 0.06  # `grasp` lifts the object by this much
@@ -129,8 +130,8 @@ class Interpreter:
         target = ins.target
         self._point_target = np.asarray(target.xyz, dtype=float) if hasattr(target, "xyz") else None
         self.target_name = getattr(target, "name", None)
-        self.i_tcp = robot.frame_index("tcp")
-        used = {"tcp"}
+        self.i_tcp = robot.frame_index(TCP)  # the role; robot.frame_names has the file's name
+        used = {TCP}
         for fam in self.tc.families:
             used.update(fam.frames())
         self._frames = robot.frame_selection(sorted(used))

@@ -81,6 +81,13 @@ def test_missing_meshes_and_textures_are_no_error() -> None:
         mujoco.MjModel.from_xml_path(str(MODELS / "servo7_frcrange.xml"))
 
 
+def test_the_joint_count_a_task_needs_is_the_compilers() -> None:
+    from reactive_dsl.compile.families.task import TASK_DIM
+    from reactive_dsl.robot.plant import TASK_DOF
+
+    assert TASK_DOF == TASK_DIM
+
+
 def test_velocity_and_intvelocity_actuators() -> None:
     arm = describe(MODELS / "velocity7.xml")
     assert [d.form for d in arm.drives] == ["velocity"] * 6 + ["intvelocity"]
