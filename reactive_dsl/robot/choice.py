@@ -22,7 +22,6 @@ as ``attachment_site``, else the last body of the arm; elbow: the body of the mi
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,10 +31,11 @@ from reactive_dsl.errors import RobotModelError
 from reactive_dsl.robot.bundled import BUNDLED_FRAMES, SCENE_PATH
 from reactive_dsl.robot.model import Robot
 from reactive_dsl.robot.plant import ROLES, TASK_DOF, ArmModel, RobotConfig
+from reactive_dsl.tomlio import TomlError, read_toml
 
 
 class _Frames(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     tcp: str | None = None
     elbow: str | None = None
     camera: str | None = None
@@ -89,15 +89,13 @@ def read_config(path: Path) -> RobotConfig:
     if not side.is_file():
         return RobotConfig()
     try:
-        data = _Sidecar.model_validate(tomllib.loads(side.read_text(encoding="utf-8")))
-    except tomllib.TOMLDecodeError as e:
-        raise RobotModelError(f"{side}: not valid TOML: {e}") from None
+        data = _Sidecar.model_validate(read_toml(side))
+    except TomlError as e:
+        raise RobotModelError(str(e)) from None
     except ValidationError as e:
         err = e.errors()[0]
         where = ".".join(str(x) for x in err["loc"])
         raise RobotModelError(f"{side}: field `{where}`: {err['msg']}") from None
-    except OSError as e:
-        raise RobotModelError(f"{side}: cannot read it: {e}") from None
     cfg = RobotConfig(sidecar=side, home=data.home)
     for role, name in data.frames.model_dump().items():
         if name is not None:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from reactive_dsl.resources import check_model_numbers, default_mujoco_log
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.robot.model import Robot
 from reactive_dsl.robot.plant import TCP
@@ -70,6 +71,7 @@ def _scene_objects(
 ) -> tuple[dict[str, SceneObject], str | None, float | None]:
     import mujoco  # after reactive_dsl set MUJOCO_GL
 
+    default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
     arm = robot.arm
     if Path(scene).resolve() == arm.path.resolve():
         m = arm.model  # the plant run simulates (a URDF: inside the bundled world)
@@ -77,6 +79,7 @@ def _scene_objects(
     else:
         m = mujoco.MjModel.from_xml_path(str(scene))
         key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home")
+    check_model_numbers(m, scene)  # a NaN quaternion segfaults mj_forward
     d = mujoco.MjData(m)
     if key >= 0:
         mujoco.mj_resetDataKeyframe(m, d, key)
@@ -121,9 +124,11 @@ def _reach(robot: Robot, seed: int = 0) -> tuple[np.ndarray, float]:
     i = robot.frame_index(TCP)
     best = 0.0
     zero = np.zeros(robot.n)
-    # a continuous joint (no range) is sampled over one turn
-    lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.pi)
-    hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.pi)
+    # a continuous joint (no limits) covers every angle within one turn
+    bounded = np.isfinite(robot.q_min) & np.isfinite(robot.q_max)
+    bounded &= (robot.q_max - robot.q_min) < 1e3
+    lo = np.where(bounded, robot.q_min, -np.pi)
+    hi = np.where(bounded, robot.q_max, np.pi)
     for _ in range(REACH_SAMPLES):
         q = rng.uniform(lo, hi)
         robot.update(q, zero)

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from reactive_dsl.errors import RobotModelError
+from reactive_dsl.resources import check_model_files, check_model_numbers, default_mujoco_log
 from reactive_dsl.robot.bundled import WORLD_PATH
 
 #: The roles a task refers to (the names in a program); the file's own names map onto them.
@@ -221,12 +222,15 @@ class ArmModel:
 
 # ------------------------------------------------------------------------------- loading
 def _compile(spec: Any, path: Path) -> Any:
+    default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return spec.compile()
+            m = spec.compile()
     except ValueError as e:
         raise RobotModelError(f"{path}: MuJoCo cannot compile the model: {e}") from e
+    check_model_numbers(m, path)  # a NaN quaternion segfaults mj_forward
+    return m
 
 
 def _load_spec(p: Path, notes: list[str]) -> tuple[Any, str]:
@@ -234,6 +238,9 @@ def _load_spec(p: Path, notes: list[str]) -> tuple[Any, str]:
 
     urdf = p.suffix.lower() == ".urdf"
     kind = "URDF" if urdf else "MJCF"
+    if not urdf:
+        check_model_files(p)  # includes and asset files confined to the model's folder
+    default_mujoco_log()
     try:
         spec = mujoco.MjSpec.from_file(str(p))
     except ValueError as e:
@@ -347,6 +354,14 @@ def describe(path: str | os.PathLike[str], config: RobotConfig | None = None) ->
                 f"{p}: the {role} frame '{f.name}' is not on the arm that carries the tcp"
             )
 
+    for j in joints:
+        lo, hi = (float(v) for v in m0.jnt_range[j])
+        finite = math.isfinite(lo) and math.isfinite(hi)  # MuJoCo unlimits a NaN range
+        if not finite or (m0.jnt_limited[j] and not lo < hi):
+            raise RobotModelError(
+                f"{p}: joint '{view.joint_name(j)}' has range=\"{lo:g} {hi:g}\"; a joint's "
+                "range is two finite numbers, lower < upper (rad or m)"
+            )
     continuous = [not bool(m0.jnt_limited[j]) for j in joints]
     q_min = np.array([-math.inf if c else float(m0.jnt_range[j, 0]) for j, c in
                       zip(joints, continuous, strict=True)])  # fmt: skip
@@ -384,8 +399,11 @@ def describe(path: str | os.PathLike[str], config: RobotConfig | None = None) ->
                 "actuatorfrcrange or motor ctrlrange): add `tau_max = [...]` (N m, one number "
                 f"or one per joint) under [limits] in {_sidecar_name(p)}"
             )
-        if not t > 0 or not math.isfinite(t):
-            raise RobotModelError(f"{p}: joint '{names[i]}': torque limit {t} N m is not > 0")
+        if not (math.isfinite(t) and t > 0):
+            raise RobotModelError(
+                f"{p}: joint '{names[i]}' has a torque limit of {t:g} N m ({src}); it must be "
+                "positive and finite"
+            )
         tau_max[i] = t
         sources["tau_max"].append(src)
         acts.append(a)

@@ -25,6 +25,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from reactive_dsl.errors import RenderError, RobotModelError, TaskRuntimeError
+from reactive_dsl.resources import (
+    check_model_files,
+    check_model_numbers,
+    default_mujoco_log,
+)
 from reactive_dsl.robot.bundled import SCENE_PATH
 from reactive_dsl.sim.actuation import GRIPPER_ACTUATOR, ArmServos
 from reactive_dsl.sim.camera import (
@@ -124,15 +129,21 @@ class Sim:
         import mujoco  # after reactive_dsl set MUJOCO_GL
 
         self._mj = mujoco
+        default_mujoco_log()  # never MUJOCO_LOG.TXT in the current folder
         self.arm = arm
         if arm is not None:  # a described robot file: its plant, actuators already servos
             m = arm.compile()
             scene = arm.path
         else:
             try:
+                check_model_files(scene)  # includes confined to the scene's folder
+            except RobotModelError as e:
+                raise RobotModelError(f"cannot load the scene: {e}") from None
+            try:
                 m = mujoco.MjModel.from_xml_path(str(scene))
             except ValueError as e:
                 raise RobotModelError(f"{scene}: cannot load the scene: {e}") from e
+        check_model_numbers(m, scene)
         m.opt.timestep = PHYSICS_DT
         self.model = m
         self.data = d = mujoco.MjData(m)
