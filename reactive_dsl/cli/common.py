@@ -266,7 +266,9 @@ CameraOpt = Annotated[
 
 
 def choose(robot: Path | None, tcp: str | None, elbow: str | None, camera: str | None):
-    """:func:`reactive_dsl.robot.choice.choose_robot`, raising RobotModelError on bad input."""
+    """:func:`reactive_dsl.robot.choice.choose_robot`: the ONE model check ``lint``,
+    ``explain``, ``robot`` and ``run`` share (so lint never says ok for a model run refuses).
+    Raises RobotModelError on bad input."""
     from reactive_dsl.robot.choice import choose_robot
 
     if robot is None and (tcp or elbow or camera):

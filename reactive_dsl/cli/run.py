@@ -103,6 +103,19 @@ def outcome_table(summary) -> Table:
     return t
 
 
+def print_robot_header(arm) -> None:
+    """Once, before the run: the robot, its frames, and every default or assumption used."""
+    frames = ", ".join(f"{r} = {f.kind} '{f.name}'" for r, f in arm.frames.items())
+    stdout.print(Text(f"robot: {arm.name} ({arm.path.name}), {arm.n} joints; {frames}"))
+    for note in arm.notes:
+        stdout.print(Text(f"  note: {note}", style="yellow"))
+    shown = [d for d in arm.defaults if not d.startswith("frames.")]
+    if shown:
+        msg = ", ".join(shown)
+        stdout.print(Text(f"  defaults used: {msg} (set them in [limits]/home of "
+                          f"{arm.path.stem}.robot.toml)", style="yellow"))  # fmt: skip
+
+
 ForceOpt = Annotated[
     bool, typer.Option("--force", help="Replace a non-empty --out folder (an earlier run's).")
 ]
@@ -171,11 +184,6 @@ def run_cmd(
         print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
     choice = robot_or_exit(robot, tcp, elbow, camera)
-    if choice.scene is None:
-        raise fail(
-            f"{choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and explain "
-            "take a URDF; a real arm runs it through the embedding API)"
-        )
     lint_blocks(src, program, choice, ignore_lint)
     check_duration(duration, program.instruction.timeout_s)
     scenario_or_exit(scenario)
@@ -201,7 +209,10 @@ def run_cmd(
         eye_camera=choice.frames["camera"] or "camera",
         errors=errors,
         error_scale=error_scale,
+        arm=None if choice.bundled else choice.arm,
     )
+    if not choice.bundled:
+        print_robot_header(choice.arm)
     try:
         with Progress(
             TextColumn("[bold]running"),

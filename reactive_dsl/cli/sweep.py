@@ -100,7 +100,7 @@ def sweep_cmd(
 ) -> None:
     """Run a program over a grid of conditions and seeds; aggregate success and margins."""
     from reactive_dsl.runtime.episode import run_config_fields
-    from reactive_dsl.runtime.sweep import SweepError, SweepSpec, parse_axis, placeholders
+    from reactive_dsl.runtime.sweep import SweepSpec, parse_axis, placeholders
 
     src = read_source(file)
     if not src.readable:
@@ -126,8 +126,6 @@ def sweep_cmd(
         options["errors"] = errors
     try:
         choice = choose(robot, tcp, elbow, camera)
-        if choice.scene is None:
-            raise SweepError(f"{choice.path} is a URDF: a sweep simulates an MJCF scene")
         axes = [parse_axis(g) for g in grid or []]
         base: dict[str, Any] = {"perception": perception.value, "duration": duration}
         if not choice.bundled:
@@ -173,7 +171,8 @@ def _check_points(spec: Any, episodes: list, choice: Any) -> None:
         if program is None:
             shown = "\n".join(d.render(text, spec.program_name) for d in diagnostics)
             raise ProgramError(f"at grid point {spec.points()[i]}:\n{shown}")
-    sim = Sim(choice.scene, camera=False)
+    # the plant the episodes simulate (a user's file: its described, converted model)
+    sim = Sim(choice.scene, camera=False) if choice.bundled else Sim(camera=False, arm=choice.arm)
     seen = set()
     for i, cfg in episodes:
         key = json.dumps(cfg.scenario, sort_keys=True)

@@ -38,6 +38,25 @@ class RelaxedRows(BaseModel):
     max_slack: float
 
 
+class RobotFrame(BaseModel):
+    """The file's frame a role was mapped to."""
+
+    name: str
+    kind: str  # "site", "body" or "camera"
+    origin: str  # where the choice came from ("--tcp", ".robot.toml [frames]", "default ...")
+
+
+class RobotEntry(BaseModel):
+    """The robot that ran: its file, joints, frames, and which quantities are defaults."""
+
+    name: str
+    file: str
+    joints: list[str]
+    frames: dict[str, RobotFrame]
+    defaults: list[str]  # e.g. "dq_max", "ddq_max", "home", "frames.tcp"
+    notes: list[str]  # what was chosen or assumed, as the run header said it
+
+
 class Summary(BaseModel):
     """Keys fixed by DESIGN.md first; the rest are extensions."""
 
@@ -85,3 +104,6 @@ class Summary(BaseModel):
     wall_relaxed_cycles: int = 0
     #: The world's errors in force (magnitudes and constant draws); {} for an exact world.
     errors: dict[str, Any] = {}
+    #: The robot that ran (file, joints, frames, which quantities are defaults); None when a
+    #: caller gave its own model without one.
+    robot: RobotEntry | None = None
