@@ -14,7 +14,18 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import bench, check, explain, export, fmt, lint, lsp, reproduce, run
+from reactive_dsl.cli import (
+    bench,
+    check,
+    explain,
+    export,
+    fmt,
+    lint,
+    lsp,
+    reproduce,
+    run,
+    view,
+)
 from reactive_dsl.cli.common import (
     EXIT_OK,
     check_source,
@@ -59,6 +70,7 @@ app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("bench")(bench.bench_cmd)
 app.command("lsp")(lsp.lsp_cmd)
 app.command("export")(export.export_cmd)
+app.command("view")(view.view_cmd)
 
 
 def main() -> None:

@@ -6,6 +6,7 @@ user's own loop would (see ``examples/embed_loop.py``).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -105,12 +106,26 @@ def run_cmd(
         Path | None,
         typer.Option("--rerun", help="Also write the run as a Rerun recording (FILE.rrd)."),
     ] = None,
+    viewer: Annotated[
+        bool,
+        typer.Option("--viewer", help="Show the run live in MuJoCo's viewer (needs a display)."),
+    ] = False,
 ) -> None:
     """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
     from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta, write_outputs
 
     if rerun is not None and not rerun_available():
         raise fail(RERUN_MISSING)
+    if viewer:
+        from reactive_dsl.report.viewer import display_problem
+
+        problem = display_problem()
+        if problem is not None:
+            raise fail(f"--viewer: {problem}")
+        # A software-rendered viewer (Mesa llvmpipe) takes every core by default and slows the
+        # controller beside it (measured: mean cycle 2.1 ms with it, 0.74 ms with one thread).
+        os.environ.setdefault("LP_NUM_THREADS", "1")
+        stderr.print(Text("note: cycle timings include the viewer's load on the machine"))
 
     src = read_source(file)
     program, diagnostics = check_source(src)
@@ -158,7 +173,22 @@ def run_cmd(
             def progress(t: float, total: float) -> None:
                 bar.update(task, completed=t, total=total, t=t)
 
-            result = run_program(program, cfg, robot=choice.robot, progress=progress)
+            live = None
+            if viewer:
+                from reactive_dsl.report.viewer import LiveViewer
+
+                live = LiveViewer(program)
+            try:
+                result = run_program(
+                    program,
+                    cfg,
+                    robot=choice.robot,
+                    progress=progress,
+                    on_cycle=live.on_cycle if live else None,
+                )
+            finally:
+                if live is not None:
+                    live.close()
     except ReactiveDSLError as e:
         stderr.print(Text(f"error: {e}", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT) from None

@@ -74,6 +74,7 @@ def run_program(
     robot: Any = None,
     sim: Any = None,
     progress: Callable[[float, float], None] | None = None,
+    on_cycle: Callable[[int, Trace, Any], None] | None = None,
 ) -> RunResult:
     """Run ``program`` in the simulator until its outcome (or the duration) and summarise.
 
@@ -83,6 +84,8 @@ def run_program(
         robot: the controller's model (default: the bundled arm).
         sim: a :class:`~reactive_dsl.sim.Sim` (default: the bundled scene with the scenario).
         progress: called with the simulated time and the run's length now and then.
+        on_cycle: called with ``(k, trace, sim)`` after cycle ``k`` is recorded, outside the
+            controller's step (e.g. a live viewer); it must not write into ``sim``.
     """
     from reactive_dsl.robot import Robot
     from reactive_dsl.sim import load_scenario
@@ -92,7 +95,7 @@ def run_program(
     if sim is None:
         sim = make_sim(cfg, load_scenario(cfg.scenario))
     interp = Interpreter(program, robot, compile_options(cfg))
-    return simulate(interp, sim, cfg, progress=progress)
+    return simulate(interp, sim, cfg, progress=progress, on_cycle=on_cycle)
 
 
 def compile_options(cfg: RunConfig) -> CompileOptions:
@@ -122,6 +125,7 @@ def simulate(
     cfg: RunConfig,
     *,
     progress: Callable[[float, float], None] | None = None,
+    on_cycle: Callable[[int, Trace, Any], None] | None = None,
 ) -> RunResult:
     """The run loop: reset ``interp`` and ``sim``, step both until the outcome, summarise.
 
@@ -133,6 +137,8 @@ def simulate(
         sim: the simulator, with the scenario and seed the run uses (reset to the start).
         cfg: run options (``q0``, ``duration``, perception, and what the summary records).
         progress: called with the simulated time and the run's length now and then.
+        on_cycle: called with ``(k, trace, sim)`` after cycle ``k`` is recorded, outside the
+            controller's step (e.g. a live viewer); it must not write into ``sim``.
     """
     from reactive_dsl.runtime.perception_loop import PerceptionLoop
 
@@ -215,6 +221,8 @@ def simulate(
             cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
         cols["push"][k] = sim.push_force()
         trace.k += 1
+        if on_cycle is not None:
+            on_cycle(k, trace, sim)
         if cmd.status.done and done_at is None:
             done_at = t
         if done_at is not None and t - done_at >= SETTLE_AFTER_DONE_S:
