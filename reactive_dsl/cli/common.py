@@ -215,4 +215,6 @@ def write_rerun_file(trace, summary: dict, path: Path) -> None:
     from reactive_dsl.report.rerun import write_rerun
 
     info = write_rerun(trace, path, summary=summary)
-    stdout.print(Text(f"wrote {info.path} ({info.cycles} cycles, Rerun)"))
+    stdout.print(Text(f"wrote {info.path} ({info.cycles} cycles, {info.images} images, Rerun)"))
+    if info.images_error is not None:
+        stderr.print(Text(f"rerun: no camera images: {info.images_error}", style="yellow"))

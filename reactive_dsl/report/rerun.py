@@ -12,7 +12,8 @@ Entities:
   reference ``x_ref``, the push as an arrow at the TCP, and every wall as a translucent plane;
 - ``joints/{position,velocity,torque}/<joint>``: each joint's state with its limits beside it
   (``.../min``, ``.../max``);
-- ``walls/<wall>``: each wall's signed margin (m); ``camera/``: the target's true pixel track
+- ``walls/<wall>``: each wall's signed margin (m); ``camera/``: eye-in-hand images rendered
+  from a replay of the trace with the perceived target on them, the target's true pixel track
   inside the image borders and the ``keep_visible`` margin, and its margin (px);
 - ``qp/``: active rows (total and per block), slack per relaxable block, the solve status;
 - ``timings/<part>_us``: wall time of each part of the controller's step;
@@ -33,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from reactive_dsl.errors import RenderError
 from reactive_dsl.report.inputs import STATUS_NAMES, walls_of
 from reactive_dsl.runtime.trace import PHASES, TIMINGS
 
@@ -40,6 +42,8 @@ from reactive_dsl.runtime.trace import PHASES, TIMINGS
 APPLICATION_ID = "rtask"
 #: The arm's pose is logged at this rate (every 10th cycle at 250 Hz), Hz.
 ARM_RATE_HZ = 25.0
+#: Eye-in-hand images per simulated second (rendered after the run from the trace).
+IMAGES_HZ = 5.0
 #: Metres of arrow per newton of push.
 PUSH_M_PER_N = 0.004
 
@@ -64,6 +68,8 @@ class RerunInfo:
     path: Path
     cycles: int
     entities: tuple[str, ...]
+    images: int = 0
+    images_error: str | None = None
 
 
 def _rerun() -> Any:
@@ -178,6 +184,7 @@ def write_rerun(
     *,
     summary: Mapping[str, Any] | None = None,
     margin_px: float | None = None,
+    images_hz: float = IMAGES_HZ,
 ) -> RerunInfo:
     """Write a recorded run as a Rerun recording.
 
@@ -189,6 +196,8 @@ def write_rerun(
         summary: The run's ``summary.json`` content (logged as text; its program gives the
             ``keep_visible`` margin when ``margin_px`` is None).
         margin_px: The ``keep_visible`` margin to draw inside the image, px.
+        images_hz: Eye-in-hand images per simulated second, rendered from a replay of the
+            trace (offscreen, EGL); 0 for none. Without a renderer the pixel track stays.
 
     Returns:
         What was written.
@@ -206,8 +215,15 @@ def write_rerun(
     out_path.parent.mkdir(parents=True, exist_ok=True)
     if margin_px is None and summary is not None:
         margin_px = _margin_of(str(summary.get("program", "")))
+    source = str(summary.get("program", "")) if summary is not None else ""
     log = _Log(rr, out_path, t)
+    images, images_error = 0, None
     try:
+        if images_hz > 0:
+            try:
+                images = _images(rr, log, trace, source, images_hz)
+            except RenderError as e:
+                images_error = str(e)
         _world(rr, log, trace)
         _joints(log, trace)
         _walls(rr, log, trace)
@@ -218,7 +234,70 @@ def write_rerun(
             _text(rr, log, summary)
     finally:
         log.close()
-    return RerunInfo(out_path, int(t.size), tuple(log.entities))
+    return RerunInfo(out_path, int(t.size), tuple(log.entities), images, images_error)
+
+
+def _images(rr: Any, log: _Log, trace: Mapping[str, np.ndarray], source: str, hz: float) -> int:
+    """Eye-in-hand images of a replay of the trace, with the perceived target projected on them.
+
+    The trace holds no images: each one is rendered from the recorded joint and object
+    positions (as ``run.mp4`` is), so it shows what the camera saw, not what the detector got.
+    """
+    from reactive_dsl.language import check
+    from reactive_dsl.report.video import _check_backend, _project_cv, _renderer, _Replay
+
+    if "q" not in trace:
+        return 0
+    _check_backend()
+    program = check(source)[0] if source else None
+    scene = str(np.asarray(trace.get("scene", "")).item() or "") or None
+
+    class _Config:
+        eye_camera = "camera"
+
+    cfg = _Config()
+    cfg.scene = scene  # type: ignore[attr-defined]
+    try:
+        rp = _Replay(program, cfg, trace)
+    except (ValueError, OSError) as e:
+        raise RenderError(f"cannot load the run's scene: {e}") from e
+    size = np.asarray(trace.get("image_size", []), dtype=int)
+    if size.size == 2 and tuple(size.tolist()) != rp.eye_size:
+        raise RenderError(f"the scene's camera is {rp.eye_size}, the trace's {tuple(size)}")
+    mj = rp.mj
+    renderer = _renderer(mj, rp.model, *rp.eye_size)
+    opt = mj.MjvOption()
+    opt.geomgroup[3] = 0
+    opt.sitegroup[:] = 0
+    t = np.asarray(trace["t"], dtype=float)
+    frames = np.unique(np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, 1.0 / hz) - 1e-9))
+    frames = frames[frames < t.size]
+    w, h = rp.eye_size
+    cu, cv = (w - 1) / 2.0, (h - 1) / 2.0
+    est = np.asarray(trace["target_est"], dtype=float) if "target_est" in trace else None
+    try:
+        for k in frames.tolist():
+            rp.set_state(trace, k)
+            renderer.update_scene(rp.data, camera=rp.eye_cam, scene_option=opt)
+            img = renderer.render()
+            log.rec.set_time("sim_time", duration=float(t[k]))
+            log.rec.set_time("cycle", sequence=k)
+            log.rec.log("camera/image", rr.Image(img))
+            if est is not None and np.all(np.isfinite(est[k])):
+                pos, rot = rp.sim.camera_pose()
+                uv, depth = _project_cv(est[k], pos, rot, rp.eye_f, cu, cv)
+                if depth[0] > 0.02:
+                    log.rec.log(
+                        "camera/estimate",
+                        rr.Points2D(uv, colors=[_COLOURS["estimate"]], radii=[5.0]),
+                    )
+    except Exception as e:  # a GL failure mid-way: several error types
+        raise RenderError(f"rendering the camera images failed: {e}") from e
+    finally:
+        renderer.close()
+        log.rec.reset_time()
+    log.entities += ["camera/image", "camera/estimate"]
+    return int(frames.size)
 
 
 def _margin_of(source: str) -> float | None:

@@ -116,6 +116,17 @@ def test_qp_timings_and_camera_are_logged(recording) -> None:
     finite = np.all(np.isfinite(trace["feature_true"]), axis=1)
     np.testing.assert_allclose(feature, trace["feature_true"][finite], atol=1e-3)
     (boxes,) = data["/camera/borders"]["Boxes2D:half_sizes"]
+    info = recording[0]
+    if info.images_error is not None:
+        pytest.skip(f"offscreen rendering unavailable on this machine (EGL): {info.images_error}")
+    # eye-in-hand images rendered from the replay, 5 per simulated second
+    duration = trace["t"][-1] - trace["t"][0]
+    assert info.images == len(np.arange(0.0, duration + 1e-9, 0.2))
+    images = data["/camera/image"]
+    assert len(images["Image:buffer"]) == info.images
+    (fmt,) = images["Image:format"][0]
+    assert (fmt["width"], fmt["height"]) == tuple(trace["image_size"])
+    assert len(images["Image:buffer"][0][0]) == fmt["width"] * fmt["height"] * 3
     assert len(boxes) == 2  # the image and the keep_visible margin inside it
     summary = data["/summary"]["TextDocument:text"][0][0]
     assert '"outcome"' in summary
