@@ -14,16 +14,19 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import (
+from reactive_dsl.cli import (  # one per line: each command is one module
     bench,
     check,
+    examples,
     explain,
     export,
     fmt,
+    init,
     lint,
     lsp,
     reproduce,
     run,
+    sweep,
     view,
 )
 from reactive_dsl.cli.common import (
@@ -40,7 +43,7 @@ app = typer.Typer(
     name="rtask",
     help="Check, lint, format and run one-instruction robot task programs.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
 
@@ -68,7 +71,10 @@ app.command("run")(run.run_cmd)
 app.command("explain")(explain.explain_cmd)
 app.command("reproduce")(reproduce.reproduce_cmd)
 app.command("bench")(bench.bench_cmd)
+app.command("examples")(examples.examples_cmd)
+app.command("init")(init.init_cmd)
 app.command("lsp")(lsp.lsp_cmd)
+app.command("sweep")(sweep.sweep_cmd)
 app.command("export")(export.export_cmd)
 app.command("view")(view.view_cmd)
 

@@ -171,14 +171,27 @@ class EyeCamera:
     def due(self, t: float) -> bool:
         return t >= self._next_capture - EPS_T
 
-    def capture(self, t: float) -> None:
-        """Take an image now; it becomes available ``latency_s`` later."""
-        pos, rot = self.pose()
-        img = self.render()
-        due = t + self.latency_s
-        # Deliver at the first control cycle at or after capture + latency.
-        t_avail = math.ceil((due - EPS_T) / self._dt) * self._dt
-        self._pending.append(CameraFrame(t, t_avail, img, pos, rot.copy()))
+    def capture(self, t: float, timing: tuple[bool, float, float] | None = None) -> None:
+        """Take an image now; it becomes available ``latency_s`` later.
+
+        Args:
+            t: Now, s.
+            timing: The world's camera errors for this frame, ``(dropped, latency_s,
+                stamp_error_s)`` (:meth:`reactive_dsl.sim.errors.ErrorModel.frame_timing`);
+                None: delivered after ``latency_s``, stamped exactly.
+        """
+        dropped, latency, stamp_err = (False, self.latency_s, 0.0) if timing is None else timing
+        if not dropped:
+            pos, rot = self.pose()
+            img = self.render()
+            due = t + latency
+            # Deliver at the first control cycle at or after capture + latency.
+            t_avail = math.ceil((due - EPS_T) / self._dt) * self._dt
+            frame = CameraFrame(t + stamp_err, t_avail, img, pos, rot.copy())
+            i = len(self._pending)  # in delivery order (latency jitter may reorder frames)
+            while i > 0 and self._pending[i - 1].t_available > t_avail:
+                i -= 1
+            self._pending.insert(i, frame)
         while self._next_capture <= t + EPS_T:
             self._next_capture += self._period
         # Keep at most one delivered-but-unclaimed frame (the newest), like a camera driver.

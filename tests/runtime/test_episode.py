@@ -165,3 +165,24 @@ def test_a_worker_that_always_dies_is_an_error_after_two_attempts(ray_local, tmp
     assert dead.summary is None and dead.attempts == 2
     assert dead.error is not None and "worker died 2 times" in dead.error
     assert fine.ok and fine.attempts == 1
+
+
+def test_a_reused_simulator_draws_each_episodes_own_errors() -> None:
+    """With the world's errors on, an episode after others in the same runner sees the world
+    its seed draws (plant parameters restored and redrawn), cycle by cycle."""
+    opts = {"errors": "within"}
+    a, b = _config(seed=3, options=opts), _config(seed=8, options=opts)
+    program, _ = check(PROGRAM, "<episode>")
+    cfg = a.run_config()
+    fresh = run_program(program, cfg, sim=make_sim(cfg, Scenario.model_validate(SHOVE))).trace
+    runner = EpisodeRunner()
+    simulate(*runner.setup(b))
+    reused = simulate(*runner.setup(a)).trace
+    for name in fresh.cols:
+        if name != "timings_ns":
+            assert np.array_equal(reused[name], fresh[name], equal_nan=True), name
+    _, sim, _ = runner.setup(b)
+    masses_b = sim.model.body_mass.copy()
+    _, sim, _ = runner.setup(a)
+    assert not np.array_equal(masses_b, sim.model.body_mass)
+    assert np.any(fresh["q"] != fresh["q_true"])  # the encoders carry their errors
