@@ -72,7 +72,7 @@ def sweep_cmd(
         bool, typer.Option("--both", help="Every grid point robust and not robust.")
     ] = False,
     errors: Annotated[
-        str | None, typer.Option("--errors", help="Error model preset or file (run option).")
+        str | None, typer.Option("--errors", help="World errors: none, within, beyond, FILE.")
     ] = None,
     scenario: Annotated[
         str, typer.Option("--scenario", help="Base scenario; push axes edit its first push.")
@@ -117,6 +117,8 @@ def sweep_cmd(
         raise fail("--duration must be positive")
     if workers is not None and workers < 1:
         raise fail("--workers must be at least 1")
+    if out.exists() and not out.is_dir():
+        raise fail(f"--out {out}: not a directory")
     options: dict[str, Any] = {}
     if errors is not None:
         if "errors" not in run_config_fields():
