@@ -125,3 +125,18 @@ def test_the_docs_quote_every_equation_verbatim() -> None:
     text = (ROOT / "docs" / "language.md").read_text(encoding="utf-8")
     for keyword, equation in EQUATIONS.items():
         assert f"Equation: `{equation}`" in text, keyword
+
+
+def test_the_robot_comes_from_options_then_the_workspace_then_the_bundle(tmp_path: Path) -> None:
+    from reactive_dsl.lsp.robot import RobotConfig, configure
+
+    assert configure(None, tmp_path) == RobotConfig(None)
+    (tmp_path / "arm.robot.toml").write_text("[frames]\n")
+    assert configure({}, tmp_path) == RobotConfig(None)  # a sidecar without its robot file
+    (tmp_path / "arm.xml").write_text("<mujoco/>")
+    assert configure({}, tmp_path).path == tmp_path / "arm.xml"
+    (tmp_path / "other.robot.toml").write_text("[frames]\n")
+    (tmp_path / "other.urdf").write_text("<robot/>")
+    assert configure({}, tmp_path) == RobotConfig(None)  # two robots: which one? neither
+    got = configure({"robot": "sub/x.xml", "tcp": "tool0"}, tmp_path)
+    assert got == RobotConfig(tmp_path / "sub" / "x.xml", tcp="tool0")
