@@ -84,9 +84,7 @@ app.command("init")(init.init_cmd)
 app.command("lsp")(lsp.lsp_cmd)
 app.command("sweep")(sweep.sweep_cmd)
 app.command("export")(export.export_cmd)
-<<<<<<< HEAD
 app.command("view")(view.view_cmd)
-=======
 app.command("soak")(soak.soak_cmd)
 
 
@@ -101,7 +99,6 @@ def save_traceback(exc: BaseException) -> Path | None:
     except OSError:
         return None
     return Path(name)
->>>>>>> main
 
 
 def main() -> None:
