@@ -6,6 +6,7 @@ user's own loop would (see ``examples/embed_loop.py``).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -155,6 +156,10 @@ def run_cmd(
         Path | None,
         typer.Option("--rerun", help="Also write the run as a Rerun recording (FILE.rrd)."),
     ] = None,
+    viewer: Annotated[
+        bool,
+        typer.Option("--viewer", help="Show the run live in MuJoCo's viewer (needs a display)."),
+    ] = False,
     errors: Annotated[
         str | None,
         typer.Option(
@@ -176,6 +181,16 @@ def run_cmd(
 
     if rerun is not None and not rerun_available():
         raise fail(RERUN_MISSING)
+    if viewer:
+        from reactive_dsl.report.viewer import display_problem
+
+        problem = display_problem()
+        if problem is not None:
+            raise fail(f"--viewer: {problem}")
+        # A software-rendered viewer (Mesa llvmpipe) takes every core by default and slows the
+        # controller beside it (measured: mean cycle 2.1 ms with it, 0.74 ms with one thread).
+        os.environ.setdefault("LP_NUM_THREADS", "1")
+        stderr.print(Text("note: cycle timings include the viewer's load on the machine"))
 
     # one validation pass: nothing runs until every input is known to be usable
     src = read_source(file)
@@ -227,7 +242,22 @@ def run_cmd(
             def progress(t: float, total: float) -> None:
                 bar.update(task, completed=t, total=total, t=t)
 
-            result = run_program(program, cfg, robot=choice.robot, progress=progress)
+            live = None
+            if viewer:
+                from reactive_dsl.report.viewer import LiveViewer
+
+                live = LiveViewer(program)
+            try:
+                result = run_program(
+                    program,
+                    cfg,
+                    robot=choice.robot,
+                    progress=progress,
+                    on_cycle=live.on_cycle if live else None,
+                )
+            finally:
+                if live is not None:
+                    live.close()
     except ReactiveDSLError as e:
         if staged is not None:
             staged.discard()
