@@ -68,11 +68,24 @@ def soak_cmd(
         model = None if errors == "none" else errors
         configs = random_episodes(n, seed, lint_clean, perception.value, model)
         done = {"n": 0}
-        with stderr.status(f"soak: 0/{n} episodes") as status:
+        keys = ("outcome", "success", "fault", "wall_min_margin_m", "joint_limit_violations",
+                "torque_limit_violations", "qp_infeasible_cycles", "max_push_N")  # fmt: skip
+        # one line per episode as it finishes: a soak stopped early keeps what it ran
+        with (
+            (staged.staging / "episodes.jsonl").open("w", encoding="utf-8") as rows,
+            stderr.status(f"soak: 0/{n} episodes") as status,
+        ):
 
-            def on_result(_r) -> None:
+            def on_result(r) -> None:
                 done["n"] += 1
                 status.update(f"soak: {done['n']}/{n} episodes")
+                s = r.summary or {}
+                row = {"episode": r.config.program_name, "program": r.config.program,
+                       "seed": r.config.seed, "scenario": r.config.scenario,
+                       "q0": r.config.options.get("q0"), "error": r.error,
+                       **{k: s.get(k) for k in keys}}  # fmt: skip
+                rows.write(dumps(row) + "\n")
+                rows.flush()
 
             results = run_many(configs, workers=workers, use_ray=not no_ray, on_result=on_result)
         metrics = soak_metrics(results)
@@ -81,17 +94,6 @@ def soak_cmd(
              "wall_time_s": round(time.perf_counter() - t0, 1)}
         )  # fmt: skip
         write_json(staged.staging / "soak.json", metrics)
-        with (staged.staging / "episodes.jsonl").open("w", encoding="utf-8") as f:
-            for r in results:
-                s = r.summary or {}
-                keys = ("outcome", "success", "fault", "wall_min_margin_m",
-                        "joint_limit_violations", "torque_limit_violations",
-                        "qp_infeasible_cycles", "max_push_N")  # fmt: skip
-                row = {"episode": r.config.program_name, "program": r.config.program,
-                       "seed": r.config.seed, "scenario": r.config.scenario,
-                       "q0": r.config.options.get("q0"), "error": r.error,
-                       **{k: s.get(k) for k in keys}}  # fmt: skip
-                f.write(dumps(row) + "\n")
     except OSError as e:
         staged.discard()
         raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
