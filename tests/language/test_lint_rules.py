@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import time
 from functools import cache
 
 import pytest
@@ -78,12 +77,10 @@ def test_narrow_slab_is_reported_once_per_wall() -> None:
     assert "10 mm" in found[1].message
 
 
-def test_wall_rules_stay_fast_on_many_walls() -> None:
+def test_wall_rules_on_many_walls_report_each_redundant_wall_once() -> None:
+    # How long this takes is measured in benchmarks/bench_lint.py, not asserted here.
     walls = "".join(f"wall y >= {i} cm " for i in range(102))  # 102 walls within 100 m
-    program = parse("reach orange " + walls)
-    start = time.perf_counter()
-    found = lint(program)
-    assert time.perf_counter() - start < 0.05
+    found = lint(parse("reach orange " + walls))
     assert len(found) == 101
 
 
