@@ -2,9 +2,6 @@ site_name: reactive-dsl
 site_description: >-
   State what must hold, not how: a one-instruction task language compiled to a reactive,
   constraint-based QP controller for robot arms.
-site_url: https://reactive-dsl.github.io/reactive-dsl/
-repo_url: https://github.com/reactive-dsl/reactive-dsl
-edit_uri: edit/main/docs/
 docs_dir: docs
 strict: true
 
