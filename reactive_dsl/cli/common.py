@@ -266,7 +266,9 @@ CameraOpt = Annotated[
 
 
 def choose(robot: Path | None, tcp: str | None, elbow: str | None, camera: str | None):
-    """:func:`reactive_dsl.robot.choice.choose_robot`, raising RobotModelError on bad input."""
+    """:func:`reactive_dsl.robot.choice.choose_robot`: the ONE model check ``lint``,
+    ``explain``, ``robot`` and ``run`` share (so lint never says ok for a model run refuses).
+    Raises RobotModelError on bad input."""
     from reactive_dsl.robot.choice import choose_robot
 
     if robot is None and (tcp or elbow or camera):
@@ -340,4 +342,6 @@ def write_rerun_file(trace, summary: dict, path: Path) -> None:
     from reactive_dsl.report.rerun import write_rerun
 
     info = write_rerun(trace, path, summary=summary)
-    stdout.print(Text(f"wrote {info.path} ({info.cycles} cycles, Rerun)"))
+    stdout.print(Text(f"wrote {info.path} ({info.cycles} cycles, {info.images} images, Rerun)"))
+    if info.images_error is not None:
+        stderr.print(Text(f"rerun: no camera images: {info.images_error}", style="yellow"))

@@ -6,6 +6,7 @@ user's own loop would (see ``examples/embed_loop.py``).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -103,6 +104,19 @@ def outcome_table(summary) -> Table:
     return t
 
 
+def print_robot_header(arm) -> None:
+    """Once, before the run: the robot, its frames, and every default or assumption used."""
+    frames = ", ".join(f"{r} = {f.kind} '{f.name}'" for r, f in arm.frames.items())
+    stdout.print(Text(f"robot: {arm.name} ({arm.path.name}), {arm.n} joints; {frames}"))
+    for note in arm.notes:
+        stdout.print(Text(f"  note: {note}", style="yellow"))
+    shown = [d for d in arm.defaults if not d.startswith("frames.")]
+    if shown:
+        msg = ", ".join(shown)
+        stdout.print(Text(f"  defaults used: {msg} (set them in [limits]/home of "
+                          f"{arm.path.stem}.robot.toml)", style="yellow"))  # fmt: skip
+
+
 ForceOpt = Annotated[
     bool, typer.Option("--force", help="Replace a non-empty --out folder (an earlier run's).")
 ]
@@ -142,6 +156,10 @@ def run_cmd(
         Path | None,
         typer.Option("--rerun", help="Also write the run as a Rerun recording (FILE.rrd)."),
     ] = None,
+    viewer: Annotated[
+        bool,
+        typer.Option("--viewer", help="Show the run live in MuJoCo's viewer (needs a display)."),
+    ] = False,
     errors: Annotated[
         str | None,
         typer.Option(
@@ -163,6 +181,16 @@ def run_cmd(
 
     if rerun is not None and not rerun_available():
         raise fail(RERUN_MISSING)
+    if viewer:
+        from reactive_dsl.report.viewer import display_problem
+
+        problem = display_problem()
+        if problem is not None:
+            raise fail(f"--viewer: {problem}")
+        # A software-rendered viewer (Mesa llvmpipe) takes every core by default and slows the
+        # controller beside it (measured: mean cycle 2.1 ms with it, 0.74 ms with one thread).
+        os.environ.setdefault("LP_NUM_THREADS", "1")
+        stderr.print(Text("note: cycle timings include the viewer's load on the machine"))
 
     # one validation pass: nothing runs until every input is known to be usable
     src = read_source(file)
@@ -171,11 +199,6 @@ def run_cmd(
         print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
     choice = robot_or_exit(robot, tcp, elbow, camera)
-    if choice.scene is None:
-        raise fail(
-            f"{choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and explain "
-            "take a URDF; a real arm runs it through the embedding API)"
-        )
     lint_blocks(src, program, choice, ignore_lint)
     check_duration(duration, program.instruction.timeout_s)
     scenario_or_exit(scenario)
@@ -201,7 +224,10 @@ def run_cmd(
         eye_camera=choice.frames["camera"] or "camera",
         errors=errors,
         error_scale=error_scale,
+        arm=None if choice.bundled else choice.arm,
     )
+    if not choice.bundled:
+        print_robot_header(choice.arm)
     try:
         with Progress(
             TextColumn("[bold]running"),
@@ -216,7 +242,22 @@ def run_cmd(
             def progress(t: float, total: float) -> None:
                 bar.update(task, completed=t, total=total, t=t)
 
-            result = run_program(program, cfg, robot=choice.robot, progress=progress)
+            live = None
+            if viewer:
+                from reactive_dsl.report.viewer import LiveViewer
+
+                live = LiveViewer(program)
+            try:
+                result = run_program(
+                    program,
+                    cfg,
+                    robot=choice.robot,
+                    progress=progress,
+                    on_cycle=live.on_cycle if live else None,
+                )
+            finally:
+                if live is not None:
+                    live.close()
     except ReactiveDSLError as e:
         if staged is not None:
             staged.discard()
