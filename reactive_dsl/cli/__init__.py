@@ -30,9 +30,11 @@ from reactive_dsl.cli import (  # one per line: each command is one module
     lint,
     lsp,
     reproduce,
+    robot,
     run,
     soak,
     sweep,
+    view,
 )
 from reactive_dsl.cli.common import (
     EXIT_INTERNAL,
@@ -85,6 +87,8 @@ app.command("init")(init.init_cmd)
 app.command("lsp")(lsp.lsp_cmd)
 app.command("sweep")(sweep.sweep_cmd)
 app.command("export")(export.export_cmd)
+app.command("robot")(robot.robot_cmd)
+app.command("view")(view.view_cmd)
 app.command("soak")(soak.soak_cmd)
 
 

@@ -101,7 +101,9 @@ class EpisodeConfig(BaseModel):
     @field_validator("frames")
     @classmethod
     def _frame_roles(cls, v: dict[str, str]) -> dict[str, str]:
-        bad = set(v) - {"tcp", "elbow", "camera"}
+        from reactive_dsl.robot.plant import ROLES
+
+        bad = set(v) - set(ROLES)
         if bad:
             raise ValueError(f"frames are tcp, elbow, camera; not {', '.join(sorted(bad))}")
         return v
@@ -222,12 +224,12 @@ class EpisodeRunner:
 
     def _robot(self, config: EpisodeConfig) -> Any:
         from reactive_dsl.robot.choice import choose_robot
+        from reactive_dsl.robot.plant import ROLES
 
         f = config.frames
-        key = (config.robot, f.get("tcp"), f.get("elbow"), f.get("camera"))
-        return self._robots.get_or(
-            key, lambda: choose_robot(config.robot, f.get("tcp"), f.get("elbow"), f.get("camera"))
-        )
+        names = tuple(f.get(role) for role in ROLES)  # tcp, elbow, camera: the file's names
+        key = (config.robot, *names)
+        return self._robots.get_or(key, lambda: choose_robot(config.robot, *names))
 
     def _program(self, config: EpisodeConfig) -> Any:
         from reactive_dsl.language import check
@@ -261,10 +263,9 @@ class EpisodeRunner:
         choice = self._robot(config)
         program = self._program(config)
         cfg = config.run_config()
-        if choice.scene is None:
-            raise ReactiveDSLError(f"{choice.path} is a URDF: an episode simulates an MJCF scene")
         if "scene" not in config.options and not choice.bundled:
             cfg.scene = str(choice.scene)
+            cfg.arm = choice.arm  # the described plant (published actuators as servos)
         if "eye_camera" not in config.options:
             cfg.eye_camera = choice.frames.get("camera") or "camera"
         opts = compile_options(cfg)

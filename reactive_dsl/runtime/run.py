@@ -19,7 +19,7 @@ import numpy as np
 from reactive_dsl.compile import CompileOptions
 from reactive_dsl.jsonio import write_json
 from reactive_dsl.runtime.interpreter import Interpreter, Measurements
-from reactive_dsl.runtime.summary import RelaxedRows, Stats, Summary
+from reactive_dsl.runtime.summary import RelaxedRows, RobotEntry, RobotFrame, Stats, Summary
 from reactive_dsl.runtime.trace import PHASES, Trace
 
 SETTLE_AFTER_DONE_S = 0.5  # keep simulating briefly after the outcome, to see the arm stop
@@ -55,6 +55,9 @@ class RunConfig:
     #: A ``.calib.toml`` of ``rtask calibrate``: its friction model replaces the robot's (in
     #: :func:`run_program`) and its boxes serve a ``robust`` written without numbers.
     calibration: str | None = None
+    #: What ``robot.plant.describe`` made of a user's robot file (its plant is simulated);
+    #: None for the bundled scene (or ``scene``).
+    arm: Any = None
 
 
 @dataclass
@@ -84,6 +87,7 @@ def run_program(
     robot: Any = None,
     sim: Any = None,
     progress: Callable[[float, float], None] | None = None,
+    on_cycle: Callable[[int, Trace, Any], None] | None = None,
 ) -> RunResult:
     """Run ``program`` in the simulator until its outcome (or the duration) and summarise.
 
@@ -93,6 +97,8 @@ def run_program(
         robot: the controller's model (default: the bundled arm).
         sim: a :class:`~reactive_dsl.sim.Sim` (default: the bundled scene with the scenario).
         progress: called with the simulated time and the run's length now and then.
+        on_cycle: called with ``(k, trace, sim)`` after cycle ``k`` is recorded, outside the
+            controller's step (e.g. a live viewer); it must not write into ``sim``.
     """
     from reactive_dsl.robot import Robot
     from reactive_dsl.sim import load_scenario
@@ -108,7 +114,7 @@ def run_program(
     if sim is None:
         sim = make_sim(cfg, load_scenario(cfg.scenario))
     interp = Interpreter(program, robot, compile_options(cfg))
-    return simulate(interp, sim, cfg, progress=progress)
+    return simulate(interp, sim, cfg, progress=progress, on_cycle=on_cycle)
 
 
 def compile_options(cfg: RunConfig) -> CompileOptions:
@@ -129,7 +135,9 @@ def make_sim(cfg: RunConfig, scenario: Any) -> Any:
     """The simulator a run's config asks for (the bundled scene unless ``cfg.scene``)."""
     from reactive_dsl.sim import Sim
 
-    extra = {} if cfg.scene is None else {"scene": cfg.scene}
+    extra: dict[str, Any] = {} if cfg.scene is None else {"scene": cfg.scene}
+    if cfg.arm is not None:  # a user's robot file: its described plant
+        extra = {"arm": cfg.arm}
     return Sim(
         **extra,
         errors=error_spec(cfg, scenario),
@@ -159,6 +167,7 @@ def simulate(
     cfg: RunConfig,
     *,
     progress: Callable[[float, float], None] | None = None,
+    on_cycle: Callable[[int, Trace, Any], None] | None = None,
 ) -> RunResult:
     """The run loop: reset ``interp`` and ``sim``, step both until the outcome, summarise.
 
@@ -170,7 +179,10 @@ def simulate(
         sim: the simulator, with the scenario and seed the run uses (reset to the start).
         cfg: run options (``q0``, ``duration``, perception, and what the summary records).
         progress: called with the simulated time and the run's length now and then.
+        on_cycle: called with ``(k, trace, sim)`` after cycle ``k`` is recorded, outside the
+            controller's step (e.g. a live viewer); it must not write into ``sim``.
     """
+    from reactive_dsl.robot.plant import ELBOW, TCP
     from reactive_dsl.runtime.perception_loop import PerceptionLoop
 
     program = interp.program
@@ -185,7 +197,10 @@ def simulate(
         perception = PerceptionLoop(cfg.perception, sim, robot, target_name, cfg)
     duration = cfg.duration if cfg.duration is not None else tc.timeout + 2.0
     capacity = int(np.ceil(duration / sim.dt)) + 2
-    walls = [(w.body, "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
+    # The simulator's truth is read by the file's frame names (robot.frame_names): a site, a
+    # body or a camera, whatever the role was mapped to.
+    walls = [(robot.frame_source(w.body), "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
+    tcp_name, elbow_name = robot.frame_source(TCP), robot.frame_source(ELBOW)
     n_rows = tc.qp.m
     trace = Trace(capacity, robot.n, n_rows, len(walls))
     cam_spec = robot.camera
@@ -231,14 +246,13 @@ def simulate(
             if interp.force_estimate is not None:
                 cols["force_est"][k] = interp.force_estimate
             # ground truth from the simulator
-            tcp = sim.site_position("tcp")
-            cols["tcp_true"][k] = tcp
-            cols["elbow_true"][k] = sim.site_position("elbow")
+            cols["tcp_true"][k] = sim.frame_position(tcp_name)
+            cols["elbow_true"][k] = sim.frame_position(elbow_name)
             if target_name is not None:
                 obj = sim.body_position(target_name)
                 cols["object_true"][k] = obj
             for j, (body, axis, sign, value) in enumerate(walls):
-                cols["wall_margin"][k, j] = sign * (sim.site_position(body)[axis] - value)
+                cols["wall_margin"][k, j] = sign * (sim.frame_position(body)[axis] - value)
             if cam_spec is not None and target_name is not None:
                 cam_pos, cam_rot = sim.camera_pose()
                 c = cam_rot.T @ (obj - cam_pos)
@@ -257,6 +271,8 @@ def simulate(
             if hasattr(sim, "joint_state"):
                 sim.joint_state(cols["q_true"][k], cols["dq_true"][k])
             trace.k += 1
+            if on_cycle is not None:
+                on_cycle(k, trace, sim)
             if cmd.status.done and done_at is None:
                 done_at = t
             if done_at is not None and t - done_at >= SETTLE_AFTER_DONE_S:
@@ -389,6 +405,24 @@ def summarise(
         wall_crossed=bool(wall_crossed),
         wall_relaxed_cycles=int(walls_relaxed),
         errors=errors_in_force(sim, cfg),
+        robot=robot_entry(robot),
+    )
+
+
+def robot_entry(robot: Any) -> RobotEntry | None:
+    """``summary.json``'s ``robot``: file, joints, frames and the defaults that were used."""
+    arm = getattr(robot, "arm", None)
+    if arm is None:
+        return None
+    return RobotEntry(
+        name=arm.name,
+        file=arm.path.name,
+        joints=list(arm.joint_names),
+        frames={
+            r: RobotFrame(name=f.name, kind=f.kind, origin=f.origin) for r, f in arm.frames.items()
+        },
+        defaults=list(arm.defaults),
+        notes=list(arm.notes),
     )
 
 
