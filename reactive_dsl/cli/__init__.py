@@ -20,6 +20,7 @@ from rich.text import Text
 from reactive_dsl import __version__
 from reactive_dsl.cli import (  # one per line: each command is one module
     bench,
+    calibrate,
     check,
     examples,
     explain,
@@ -79,6 +80,7 @@ app.command("fmt")(fmt.fmt_cmd)
 app.command("run")(run.run_cmd)
 app.command("explain")(explain.explain_cmd)
 app.command("reproduce")(reproduce.reproduce_cmd)
+app.command("calibrate")(calibrate.calibrate_cmd)
 app.command("bench")(bench.bench_cmd)
 app.command("examples")(examples.examples_cmd)
 app.command("init")(init.init_cmd)

@@ -171,6 +171,17 @@ def run_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    calibration: Annotated[
+        Path | None,
+        typer.Option(
+            "--calibration",
+            help="A `rtask calibrate` file (default: <stem>.calib.toml beside --robot, or "
+            "bundled.calib.toml here for the bundled robot, when it exists).",
+        ),
+    ] = None,
+    no_calibration: Annotated[
+        bool, typer.Option("--no-calibration", help="Ignore any calibration file.")
+    ] = False,
     force: ForceOpt = False,
     ignore_lint: IgnoreLintOpt = False,
 ) -> None:
@@ -202,8 +213,16 @@ def run_cmd(
     lint_blocks(src, program, choice, ignore_lint)
     check_duration(duration, program.instruction.timeout_s)
     scenario_or_exit(scenario)
+    from reactive_dsl.runtime.calibration import calibration_path, load_calibration
+
+    if calibration is None and not no_calibration:
+        found = calibration_path(None if choice.bundled else choice.path)
+        calibration = found if found.is_file() else None
     try:
         check_errors_option(errors, error_scale)
+        if calibration is not None and not no_calibration:
+            load_calibration(calibration, choice.robot.n)  # a bad file is bad input, up front
+            stderr.print(Text(f"using the calibration {calibration}"))
     except ReactiveDSLError as e:
         raise fail(str(e)) from None
     if rerun is not None:
@@ -224,6 +243,7 @@ def run_cmd(
         eye_camera=choice.frames["camera"] or "camera",
         errors=errors,
         error_scale=error_scale,
+        calibration=None if no_calibration or calibration is None else str(calibration),
         arm=None if choice.bundled else choice.arm,
     )
     if not choice.bundled:
