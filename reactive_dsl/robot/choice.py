@@ -106,8 +106,10 @@ def read_config(path: Path) -> RobotConfig:
 
 
 def read_frames(path: Path) -> dict[str, str | None]:
-    """Frame names the sidecar TOML gives (roles it leaves out are absent)."""
-    return dict(read_config(path).frames)
+    """Role -> the frame name the sidecar TOML gives; None where it names none (tcp and elbow
+    are then chosen from the file, and there is no camera unless one is named ``camera``)."""
+    named = read_config(path).frames
+    return {role: named.get(role) for role in ROLES}
 
 
 def choose_robot(
