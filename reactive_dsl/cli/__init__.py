@@ -33,6 +33,7 @@ from reactive_dsl.cli import (  # one per line: each command is one module
     run,
     soak,
     sweep,
+    view,
 )
 from reactive_dsl.cli.common import (
     EXIT_INTERNAL,
@@ -85,6 +86,7 @@ app.command("lsp")(lsp.lsp_cmd)
 app.command("sweep")(sweep.sweep_cmd)
 app.command("export")(export.export_cmd)
 app.command("robot")(robot.robot_cmd)
+app.command("view")(view.view_cmd)
 app.command("soak")(soak.soak_cmd)
 
 
