@@ -19,6 +19,7 @@ import os
 import threading
 import time
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -271,6 +272,12 @@ def replay(
     cfg = _Config()
     cfg.scene = scene  # type: ignore[attr-defined]
     cfg.eye_camera = "camera"  # type: ignore[attr-defined]
+    if scene:  # a user's robot file: the plant its run simulated (frames from its sidecar)
+        from reactive_dsl.robot.bundled import SCENE_PATH
+        from reactive_dsl.robot.choice import choose_robot
+
+        if Path(scene).resolve() != SCENE_PATH.resolve():
+            cfg.arm = choose_robot(scene).arm  # type: ignore[attr-defined]
     rp = _Replay(program, cfg, trace)
     layer = Overlays(mujoco, program)
     layer.enabled = overlays
