@@ -268,6 +268,9 @@ def test_summary_json_is_strict_even_with_non_finite_values(tmp_path: Path) -> N
          '<body name="link4" pos="0.0825 0 0" quat="0.70710678 0.70710678 0 nan">',
          "body 'link4' has a non-finite quat"),
         ('forcerange="-87 87"', 'forcerange="-87 0"', "torque limit of 0 N m"),
+        # found by the fuzzer too: a zero (or underflowing) field of view divided by zero
+        ('fovy="60"', 'fovy="0"', "has fovy=0"),
+        ('fovy="60"', 'fovy="5e-324"', "has fovy=4.94066e-324"),
     ],
 )  # fmt: skip
 def test_non_finite_or_zero_model_numbers_are_errors(scene_dir: Path, old, new, message) -> None:

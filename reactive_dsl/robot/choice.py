@@ -42,14 +42,14 @@ class _Frames(BaseModel):
 
 
 class _Limits(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)  # no booleans or strings as numbers
     tau_max: float | list[float] | None = None
     dq_max: float | list[float] | None = None
     ddq_max: float | list[float] | None = None
 
 
 class _Sidecar(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     home: list[float] | None = None
     frames: _Frames = _Frames()
     limits: _Limits = _Limits()

@@ -117,7 +117,13 @@ def from_arm(arm: ArmModel) -> LoadedRobot:
             w, h = (int(v) for v in mm.cam_resolution[ci])
             if w <= 1 or h <= 1:
                 w, h = DEFAULT_CAMERA.width, DEFAULT_CAMERA.height
-            camera_intr = CameraIntrinsics.from_fovy(w, h, float(mm.cam_fovy[ci]))
+            fovy = float(mm.cam_fovy[ci])
+            if not 0.01 <= fovy <= 179.0:  # found by fuzzing: fovy="0" divided by zero
+                raise RobotModelError(
+                    f"{arm.path}: camera '{arm.frames['camera'].name}' has fovy={fovy:g}; a "
+                    "field of view is between 0.01 and 179 degrees"
+                )
+            camera_intr = CameraIntrinsics.from_fovy(w, h, fovy)
         else:
             camera_intr = DEFAULT_CAMERA
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from reactive_dsl.errors import RobotModelError, ScenarioError
 from reactive_dsl.robot.bundled import SCENE_PATH
-from reactive_dsl.robot.choice import choose_robot, read_frames
+from reactive_dsl.robot.choice import choose_robot, read_config, read_frames
 from reactive_dsl.robot.facts import facts_for
 from reactive_dsl.sim.scenario import BUILTIN_DIR, MAX_PUSH_N, load_scenario
 
@@ -32,6 +32,8 @@ SCENARIO_SEEDS: list[str] = [p.read_text("utf-8") for p in sorted(BUILTIN_DIR.gl
 SIDECAR_SEEDS: list[str] = [
     '[frames]\ntcp = "tcp"\nelbow = "elbow"\ncamera = "camera"\n',
     '[frames]\ntcp = "tcp"\nelbow = "elbow"\n',
+    'home = [0, -0.78, 0, -2.36, 0, 1.57, 0.78]\n[frames]\ntcp = "tcp"\n'
+    "[limits]\ntau_max = [87, 87, 87, 87, 12, 12, 12]\ndq_max = 2.0\nddq_max = 10\n",
 ]
 
 #: TOML pieces a mutation may insert: values of every type, near misses, structure.
@@ -112,12 +114,17 @@ def check_sidecar(folder: Path, data: bytes) -> str:
     """Read frames from a mutated sidecar beside a robot file; ``"ok"`` or ``"error"``."""
     (folder / "scene.robot.toml").write_bytes(data)
     try:
+        cfg = read_config(folder / "scene.xml")
         frames = read_frames(folder / "scene.xml")
     except RobotModelError as e:
         assert "scene.robot.toml" in str(e), str(e)
         return "error"
-    assert set(frames) == {"tcp", "elbow", "camera"}
+    assert set(frames) <= {"tcp", "elbow", "camera"}  # roles the sidecar leaves out: absent
     assert all(v is None or isinstance(v, str) for v in frames.values())
+    for v in cfg.limits.values():  # numbers, never booleans or strings
+        vals = v if isinstance(v, list) else [v]
+        assert all(type(x) is float for x in vals), cfg.limits
+    assert cfg.home is None or all(type(x) is float for x in cfg.home), cfg.home
     return "ok"
 
 

@@ -213,7 +213,9 @@ def test_sigint_to_a_real_run(tmp_path: Path) -> None:
     deadline = time.monotonic() + 120
     while not list(tmp_path.glob(".out.partial-*")) and time.monotonic() < deadline:
         time.sleep(0.2)  # the staging folder exists once every input was validated
-    time.sleep(3.0)  # into the simulation (compiled functions come from the cache)
+    # into the simulation: compiling (from the cache) and building the simulator take about a
+    # second, several under load; a SIGINT before the loop is exit 130 with nothing written
+    time.sleep(10.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err.decode()
