@@ -98,17 +98,21 @@ def test_wheel_installs_into_a_fresh_venv_and_works(tmp_path: Path) -> None:
     ]
     assert facts["scenarios"] == {"nominal.toml": True, "push.toml": True}
 
-    # The venv's own console script, as a user runs it: check, then a short simulated run.
+    # The venv's own console script, as a user runs it: the bundled examples (shipped inside
+    # the package), a starter program, and a short simulated run of an example.
     work = tmp_path / "work"
     work.mkdir()
-    (work / "prog.task").write_text("reach [0.45, 0.3, 0.35] tolerance 5 mm\n", encoding="utf-8")
     env = {"RTASK_CACHE_DIR": str(tmp_path / "cache"), "MPLCONFIGDIR": str(tmp_path / "mpl")}
-    checked = _ok(_run([rtask, "check", "prog.task"], cwd=work, env=env))
-    assert checked.stdout.strip() == "prog.task: ok"
     version = _ok(_run([rtask, "--version"], cwd=work, env=env))
     assert version.stdout.strip().startswith("rtask ")
+    listed = _ok(_run([rtask, "examples"], cwd=work, env=env)).stdout
+    assert str(package / "examples") in listed and "case_study" in listed
+    checked = _ok(_run([rtask, "check", "example:case_study"], cwd=work, env=env))
+    assert checked.stdout.strip() == "example:case_study: ok"
+    _ok(_run([rtask, "init"], cwd=work, env=env))
+    _ok(_run([rtask, "lint", "task.task"], cwd=work, env=env))
     args = ["--perception", "truth", "--no-video", "--scenario", "push", "--out", "out"]
-    _ok(_run([rtask, "run", "prog.task", *args], cwd=work, env=env))
+    _ok(_run([rtask, "run", "example:reach_point", *args], cwd=work, env=env))
     summary = json.loads((work / "out" / "summary.json").read_text("utf-8"))
     assert summary["outcome"] == "reached", summary["message"]
     assert (work / "out" / "trace.npz").is_file()

@@ -18,7 +18,10 @@ def bench_cmd(
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Fewer cycles (a smoke run).")] = False,
 ) -> None:
-    """Time the controller step, its parts, mink beside it, scaling and real-time factors."""
+    """Time the controller step, its parts, mink beside it, scaling and real-time factors.
+
+    Example: `rtask bench` (mink's row needs the bench extra: pip install 'reactive-dsl[bench]').
+    """
     import json
 
     from reactive_dsl.bench import run_bench

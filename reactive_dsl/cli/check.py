@@ -43,6 +43,13 @@ def apply_suggestions(text: str, diagnostics: list[Diagnostic]) -> tuple[str, in
     return text, applied
 
 
+def _progress(diagnostics: list[Diagnostic]) -> tuple[float, int]:
+    """How far a text checks: its first error's offset (inf when none), fewer errors better."""
+    errors = [d for d in diagnostics if d.is_error]
+    first = min((d.span.start for d in errors), default=float("inf"))
+    return first, -len(errors)
+
+
 def fix_source(src: Source) -> tuple[Source, list[Diagnostic], int]:
     """Apply suggestions until none is left; the final source, its diagnostics, the count."""
     total = 0
@@ -54,8 +61,8 @@ def fix_source(src: Source) -> tuple[Source, list[Diagnostic], int]:
         fixed = decode_source(src.name, text.encode("utf-8"))
         fixed.path = src.path
         _, new_diagnostics = check_source(fixed)
-        if len(new_diagnostics) > len(diagnostics) and has_errors(new_diagnostics):
-            break  # a fix that makes things worse is not applied
+        if _progress(new_diagnostics) <= _progress(diagnostics):
+            break  # a fix that does not get further is not applied
         src, diagnostics, total = fixed, new_diagnostics, total + applied
     return src, diagnostics, total
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from rich.table import Table
 from rich.text import Text
 
 from reactive_dsl.cli.common import EXIT_BAD_INPUT, fail, stdout
@@ -35,15 +34,13 @@ def examples_cmd() -> None:
         where = examples_dir()
     except FileNotFoundError as exc:
         raise fail(str(exc), EXIT_BAD_INPUT) from None
-    table = Table(title=f"bundled examples ({where})", title_justify="left", show_lines=False)
-    table.add_column("name", style="bold", no_wrap=True)
-    table.add_column("program")
-    table.add_column("what it shows")
+    stdout.print(Text(f"bundled examples, in {where}:", style="bold"))
+    width = max((len(name) for name in programs), default=0) + 2
     for name, path in programs.items():
         text = path.read_text("utf-8")
-        body = " ".join(
-            line.split("#", 1)[0].strip() for line in text.splitlines() if line.split("#", 1)[0]
-        )
-        table.add_row(Text(name), Text(" ".join(body.split())), Text(describe(text)))
-    stdout.print(table)
+        code = " ".join(line.split("#", 1)[0].strip() for line in text.splitlines())
+        stdout.print(Text(name.ljust(width), style="bold") + Text(" ".join(code.split())))
+        about = describe(text)
+        if about:
+            stdout.print(Text(" " * width + about, style="dim"))
     stdout.print(Text("run one: rtask run example:NAME   copy one: rtask init --from NAME"))

@@ -214,7 +214,11 @@ def explain_cmd(
     elbow: ElbowOpt = None,
     camera: CameraOpt = None,
 ) -> None:
-    """Show the compiled QP problem, or why the arm did what it did at one cycle of a run."""
+    """Show the compiled QP problem, or why the arm did what it did at one cycle of a run.
+
+    Example: `rtask explain example:case_study`, or after `rtask run my.task --out runs/a`:
+    `rtask explain my.task --trace runs/a --cycle 400`.
+    """
     from reactive_dsl.compile import CompileOptions, compile_program
     from reactive_dsl.report.explain import explain_cycle, explain_program, trace_matches
 

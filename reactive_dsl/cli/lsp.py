@@ -20,6 +20,8 @@ def lsp_cmd(
     Editors start it themselves; the robot for lint is the bundled arm unless the client's
     initializationOptions name one ({"robot": FILE}) or the workspace root holds one
     <stem>.robot.toml beside its robot file.
+
+    Example: `rtask lsp` (started by an editor over stdio; see the editors/ folder).
     """
     try:
         from reactive_dsl.lsp.server import serve

@@ -52,6 +52,8 @@ def reproduce_cmd(
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 
     Exit 0 when the robust run keeps the target in the image and the walls hold, 1 otherwise.
+
+    Example: `rtask reproduce --out repro` (writes repro/robust/ and repro/non_robust/).
     """
     from reactive_dsl.language import check
     from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs

@@ -6,6 +6,8 @@ user's own loop would (see ``examples/embed_loop.py``).
 
 from __future__ import annotations
 
+import re
+from datetime import datetime
 from pathlib import Path
 from typing import Annotated
 
@@ -39,12 +41,28 @@ def _fmt_stats(s) -> str:
     return f"mean {s.mean:.0f} / p50 {s.p50:.0f} / p99 {s.p99:.0f} / max {s.max:.0f}"
 
 
+def default_out(program_name: str, now: datetime | None = None) -> Path:
+    """``runs/<timestamp>-<program>/`` in the current directory, new (a suffix if taken)."""
+    stamp = (now or datetime.now()).strftime("%Y%m%d-%H%M%S")
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", program_name).strip("._") or "program"
+    base = Path("runs") / f"{stamp}-{stem}"
+    out, k = base, 1
+    while out.exists():
+        k += 1
+        out = base.with_name(f"{base.name}-{k}")
+    return out
+
+
 def outcome_table(summary) -> Table:
     """The outcome of one run as a two-column rich table."""
     t = Table(title="rtask run", show_header=False, title_justify="left")
     t.add_column("key", style="bold")
     t.add_column("value")
     style = "green" if summary.success else "red"
+    t.add_row("program", Text(summary.program_file or summary.program))
+    if summary.robot is not None:
+        t.add_row("robot", Text(f"{summary.robot.name} ({summary.robot.file})"))
+    t.add_row("scenario", Text(summary.scenario))
     t.add_row("outcome", Text(f"{summary.outcome} ({summary.message})", style=style))
     t.add_row("success", Text(str(summary.success).lower(), style=style))
     t.add_row("robust", str(summary.robust).lower())
@@ -72,10 +90,18 @@ def outcome_table(summary) -> Table:
 
 
 def run_cmd(
-    file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
+    file: Annotated[
+        str,
+        typer.Argument(help="Program file, `example:NAME` (`rtask examples`) or `-` (stdin)."),
+    ],
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Write summary.json, trace.npz, plots/ and run.mp4 here."),
+        typer.Option(
+            "--out",
+            "-o",
+            help="Write summary.json, trace.npz, plots/ and run.mp4 here "
+            "(default: runs/<timestamp>-<program>/).",
+        ),
     ] = None,
     scenario: Annotated[
         str, typer.Option("--scenario", help="Built-in `nominal` or `push`, or a TOML file.")
@@ -98,7 +124,11 @@ def run_cmd(
     camera: CameraOpt = None,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render a video.")] = False,
 ) -> None:
-    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input)."""
+    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input).
+
+    Example: `rtask run example:case_study --scenario push`, or
+    `rtask run my.task --perception truth --no-video --out runs/try1`.
+    """
     from reactive_dsl.runtime.run import RunConfig, run_program, write_outputs
 
     src = read_source(file)
@@ -152,9 +182,12 @@ def run_cmd(
         stderr.print(Text(f"error: {e}", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT) from None
     summary = result.summary
+    summary.program_file = "" if src.path is None else src.name
     stdout.print(outcome_table(summary))
-    if out is not None:
-        write_outputs(result, out)
-        stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
-        write_report_files(program, cfg, result, out, video=not no_video)
+    if out is None:
+        out = default_out(src.path.stem if src.path is not None else "stdin")
+    write_outputs(result, out)
+    stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
+    write_report_files(program, cfg, result, out, video=not no_video)
+    stdout.print(Text(f"outputs in {out}", style="bold"))
     raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)

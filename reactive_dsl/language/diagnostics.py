@@ -51,7 +51,7 @@ class Diagnostic(BaseModel):
     @property
     def suggestion(self) -> str | None:
         """The text that replaces the span when the hint is a did-you-mean, else None."""
-        m = _DID_YOU_MEAN.fullmatch(self.hint or "")
+        m = _DID_YOU_MEAN.match(self.hint or "")
         return m.group(1) if m else None
 
     def to_dict(self) -> dict[str, Any]:

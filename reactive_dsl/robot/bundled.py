@@ -9,3 +9,5 @@ ASSETS_DIR = Path(__file__).resolve().parent / "assets"
 SCENE_PATH = ASSETS_DIR / "scene.xml"
 #: The arm alone (what Pinocchio can parse directly).
 ARM_PATH = ASSETS_DIR / "panda_arm.xml"
+#: How outputs name the bundled arm (``summary.json`` → ``robot.name``).
+BUNDLED_ROBOT_NAME = "bundled 7-DOF arm"

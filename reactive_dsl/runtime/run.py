@@ -17,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from reactive_dsl import __version__
 from reactive_dsl.compile import CompileOptions
 from reactive_dsl.runtime.interpreter import Interpreter, Measurements
-from reactive_dsl.runtime.summary import RelaxedRows, Stats, Summary
+from reactive_dsl.runtime.summary import RelaxedRows, RobotInfo, Stats, Summary
 from reactive_dsl.runtime.trace import PHASES, Trace
 
 SETTLE_AFTER_DONE_S = 0.5  # keep simulating briefly after the outcome, to see the arm stop
@@ -235,6 +236,15 @@ def simulate(
     return RunResult(summary=summary, trace=trace, interpreter=interp, meta=meta)
 
 
+def robot_name(robot: Any) -> str:
+    """The name outputs give ``robot``: the bundled arm's, else its file's stem."""
+    from reactive_dsl.robot.bundled import BUNDLED_ROBOT_NAME, SCENE_PATH
+
+    if Path(robot.source).resolve() == SCENE_PATH.resolve():
+        return BUNDLED_ROBOT_NAME
+    return Path(robot.source).stem
+
+
 def summarise(
     trace: Trace,
     interp: Interpreter,
@@ -322,7 +332,14 @@ def summarise(
         torque_limit_violations=torque_viol,
         max_push_N=float(sim.max_push_N),
         message=message,
+        rtask_version=__version__,
         program=program.source.strip(),
+        robot=RobotInfo(
+            name=robot_name(robot),
+            file=str(robot.source),
+            joints=list(robot.joint_names),
+            frames=list(robot.frames),
+        ),
         scenario=cfg.scenario,
         backend=cfg.backend,
         perception=cfg.perception,

@@ -36,6 +36,15 @@ class RelaxedRows(BaseModel):
     max_slack: float
 
 
+class RobotInfo(BaseModel):
+    """The arm a run used: its name, model file, joints and the frames the program bound."""
+
+    name: str
+    file: str
+    joints: list[str]
+    frames: list[str]
+
+
 class Summary(BaseModel):
     """Keys fixed by DESIGN.md first; the rest are extensions."""
 
@@ -58,7 +67,13 @@ class Summary(BaseModel):
     max_push_N: float  # noqa: N815 (the contract's key)
     # extensions
     message: str = ""
+    #: The rtask version that wrote this summary.
+    rtask_version: str = ""
+    #: The program text (comments and surrounding blank lines removed as written).
     program: str = ""
+    #: The file the program was read from (``rtask run``), "" when given as text.
+    program_file: str = ""
+    robot: RobotInfo | None = None
     scenario: str = ""
     backend: str = ""
     perception: str = ""

@@ -59,7 +59,7 @@ def test_json_lists_families_rows_and_spans() -> None:
     assert kinds == [(m.kind, m.span.line, m.span.column) for m in program.instruction.modifiers]
     fams = {f["name"]: f for f in info["families"]}
     wall = fams["wall y>=0.2 [elbow]"]
-    assert wall["frames"] == ["elbow"] and wall["text"] == "wall y >= 0.2 m for tcp, elbow"
+    assert wall["frames"] == ["elbow"] and wall["text"] == "wall y >= 0.2 m"
     assert wall["span"]["line"] == program.instruction.span.line and wall["hard"] is False
     assert wall["parameters"]["robust_position_error_m"] == 0.001
     assert fams["keep_visible"]["rows"]["count"] == 2
