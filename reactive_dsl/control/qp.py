@@ -224,7 +224,14 @@ class QPResult:
 
 @contextlib.contextmanager
 def _quiet_fd1() -> Iterator[None]:
-    """Silence C-level stdout (qpOASES prints its banner when a solver is created)."""
+    """Silence stdout, C-level and Python-level (qpOASES prints its licence banner when a
+    solver is created).
+
+    CasADi sends its plugins' output through Python's ``sys.stdout``; under a terminal's
+    progress bar that is rich's proxy, which held the banner and printed it after the file
+    descriptor was restored (seen twice per ``rtask run`` on a terminal, never when piped).
+    So ``sys.stdout`` is swapped for a sink as well as file descriptor 1.
+    """
     sys.stdout.flush()
     try:
         fd = sys.stdout.fileno()
@@ -232,10 +239,15 @@ def _quiet_fd1() -> Iterator[None]:
         fd = 1
     saved = os.dup(fd)
     devnull = os.open(os.devnull, os.O_WRONLY)
+    saved_py = sys.stdout
+    sink = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115 (closed below)
     try:
         os.dup2(devnull, fd)
+        sys.stdout = sink
         yield
     finally:
+        sys.stdout = saved_py
+        sink.close()
         _LIBC.fflush(None)  # C stdio buffers the banner; flush it into /dev/null
         os.dup2(saved, fd)
         os.close(saved)
