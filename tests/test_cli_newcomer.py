@@ -173,3 +173,56 @@ def test_every_command_help_has_an_example() -> None:
     for name in names:
         code, out = run(name, "--help")
         assert code == 0 and "Example" in out, f"`rtask {name} --help` has no example"
+
+
+def test_a_bare_length_too_large_for_metres_suggests_the_unit() -> None:
+    from reactive_dsl.cli.check import apply_suggestions
+    from reactive_dsl.language import parse
+    from reactive_dsl.lint import lint
+
+    text = "reach [50, 30, 0.45] wall y<=20 wall z <= 2000"
+    found = [d for d in lint(parse(text)) if d.code == "L316"]
+    assert [(d.span.column, d.hint) for d in found] == [
+        (8, "did you mean `50 cm`?"),
+        (12, "did you mean `30 cm`?"),
+        (30, "did you mean `20 cm`?"),
+        (43, "write the unit, e.g. `0.2 m` or `20 cm`"),  # 2 m in mm: no plausible unit
+    ]
+    assert (
+        found[2].message == "wall y value `20` is 20 m (a bare length is in metres): beyond any arm"
+    )
+    fixed, applied = apply_suggestions(text, found)
+    assert (fixed, applied) == ("reach [50 cm, 30 cm, 0.45] wall y<=20 cm wall z <= 2000", 3)
+    assert [d.span.column for d in lint(parse(fixed)) if d.code == "L316"] == [
+        fixed.index("2000") + 1
+    ]
+    code, out = run("lint", "-", stdin="reach orange wall y<=500\n")
+    assert code == 1 and "did you mean `500 mm`?" in out
+
+
+@pytest.mark.parametrize("source", ["truth", "camera"])
+def test_a_lost_target_blames_the_camera_only_when_a_camera_perceives(source: str) -> None:
+    import numpy as np
+
+    from reactive_dsl.language import parse
+    from reactive_dsl.robot import Robot
+    from reactive_dsl.runtime import Interpreter, Measurements
+
+    robot = Robot.bundled()
+    q, dq = robot.q_home.copy(), np.zeros(robot.n)
+    never = Interpreter(parse("reach orange"), robot)
+    m = Measurements(target_lost=True, target_source=source)
+    assert never.step(q, dq, m, 0.0).status.outcome == "lost_target"
+    seen = Interpreter(parse("reach orange"), robot)
+    m = Measurements(target_position=np.array([0.4, 0.4, 0.1]), target_valid=True)
+    m.target_source = source
+    seen.step(q, dq, m, 0.0)
+    m.target_valid, m.target_lost = False, True
+    assert seen.step(q, dq, m, 0.004).status.outcome == "lost_target"
+    messages = never.status.message + " / " + seen.status.message
+    if source == "truth":
+        assert "camera" not in messages, messages
+        assert "`orange` was never inside the image" in never.status.message
+        assert "`orange` left the image" in seen.status.message
+    else:
+        assert messages == "`orange` was never seen by the camera / `orange` was lost by the camera"

@@ -70,6 +70,7 @@ _ALL = (
     Code("L313", "unknown-object", "error", "the target names no object of the scene"),
     Code("L314", "no-camera", "error", "`keep_visible` on a robot without a camera"),
     Code("L315", "unknown-frame", "error", "a wall binds a frame the robot does not have"),
+    Code("L316", "length-implausible", "error", "a bare length too large for metres (cm?)"),
 )
 
 #: Every code by identifier.

@@ -6,6 +6,7 @@ from reactive_dsl.lint.rule import Rule
 from reactive_dsl.lint.rules import (
     accel_implausible,
     bound_beyond_robot,
+    length_implausible,
     narrow_free_space,
     no_camera,
     redundant_wall,
@@ -27,6 +28,7 @@ RULES: tuple[Rule, ...] = (
     narrow_free_space.RULE,
     speed_implausible.RULE,
     accel_implausible.RULE,
+    length_implausible.RULE,
     track_fixed_point.RULE,
     robust_without_constraint.RULE,
     tolerance_unresolvable.RULE,

@@ -61,6 +61,9 @@ class Measurements:
         target_valid: an estimate exists.
         target_lost: the target has not been seen for longer than the grace period.
         gripper: gripper opening, m, if known.
+        target_source: what the estimates come from: ``"camera"`` (a detector on images) or
+            ``"truth"`` (the true projection, as in simulation tests); it words the outcome
+            when the target is lost (in truth mode no camera can fail to detect it).
     """
 
     tau: np.ndarray | None = None
@@ -69,6 +72,7 @@ class Measurements:
     target_valid: bool = False
     target_lost: bool = False
     gripper: float | None = None
+    target_source: str = "camera"
 
 
 @dataclass
@@ -309,7 +313,7 @@ class Interpreter:
         elapsed = t - self._t0
         lost = m is not None and m.target_lost and self._point_target is None
         if lost and st.phase not in BLIND_PHASES:
-            self._finish("lost_target", f"`{self.target_name}` was lost by the camera")
+            self._finish("lost_target", self._lost_message(m, seen=True))
             return
         arrived = err <= tc.tolerance and speed <= SETTLE_SPEED_M_S
         if st.phase == "track":
@@ -341,6 +345,14 @@ class Interpreter:
             self._best_t = t  # a push holding the arm back is not a stall
         elif t - self._best_t > STALL_S and st.phase != "close" and not arrived:
             self._finish("infeasible", f"stopped {err * 1000:.0f} mm short: {self._limiting()}")
+
+    def _lost_message(self, m: Measurements, seen: bool) -> str:
+        name = f"`{self.target_name}`"
+        if m.target_source == "truth":
+            # the true projection left the image (or never entered it): a motion's result
+            where = "left the image" if seen else "was never inside the image"
+            return f"{name} {where} (truth perception: its true projection, for the grace period)"
+        return f"{name} was lost by the camera" if seen else f"{name} was never seen by the camera"
 
     def _pushed(self) -> bool:
         f = self.push_force
@@ -430,7 +442,7 @@ class Interpreter:
                 goal[:3] = self.goal_position
         elif not st.done and measurements is not None and measurements.target_lost:
             # never seen within the grace period: say so rather than invent a position
-            self._finish("lost_target", f"`{self.target_name}` was never seen by the camera")
+            self._finish("lost_target", self._lost_message(measurements, seen=False))
         if st.done:
             # stop where the outcome was decided: the planner brakes to standstill there
             if not self._stop_set:

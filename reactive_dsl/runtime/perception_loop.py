@@ -64,3 +64,4 @@ class PerceptionLoop:
         m.target_velocity = est.velocity
         m.target_valid = est.valid
         m.target_lost = est.lost
+        m.target_source = self.mode
