@@ -14,17 +14,19 @@ import typer
 from rich.text import Text
 
 from reactive_dsl import __version__
-from reactive_dsl.cli import (
+from reactive_dsl.cli import (  # one per line: each command is one module
     bench,
     check,
     examples,
     explain,
+    export,
     fmt,
     init,
     lint,
     lsp,
     reproduce,
     run,
+    sweep,
 )
 from reactive_dsl.cli.common import (
     EXIT_OK,
@@ -71,6 +73,8 @@ app.command("bench")(bench.bench_cmd)
 app.command("examples")(examples.examples_cmd)
 app.command("init")(init.init_cmd)
 app.command("lsp")(lsp.lsp_cmd)
+app.command("sweep")(sweep.sweep_cmd)
+app.command("export")(export.export_cmd)
 
 
 def main() -> None:

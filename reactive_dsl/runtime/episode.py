@@ -253,7 +253,7 @@ class EpisodeRunner:
         """The interpreter and simulator for ``config`` (built or from the cache), the
         simulator set to the episode's scenario and seed, and the run config."""
         from reactive_dsl.runtime.interpreter import Interpreter
-        from reactive_dsl.runtime.run import compile_options, make_sim
+        from reactive_dsl.runtime.run import compile_options, error_spec, make_sim
 
         choice = self._robot(config)
         program = self._program(config)
@@ -281,6 +281,7 @@ class EpisodeRunner:
         sim = self._sims.get_or(sim_key, lambda: make_sim(cfg, scenario))
         sim.set_scenario(scenario)
         sim.seed = cfg.seed
+        sim.set_errors(error_spec(cfg, scenario), cfg.seed)  # the world this seed draws
         return interp, sim, cfg
 
     def run(self, config: EpisodeConfig) -> EpisodeResult:
