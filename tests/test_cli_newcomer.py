@@ -226,3 +226,19 @@ def test_a_lost_target_blames_the_camera_only_when_a_camera_perceives(source: st
         assert "`orange` left the image" in seen.status.message
     else:
         assert messages == "`orange` was never seen by the camera / `orange` was lost by the camera"
+
+
+def test_pre_commit_hooks_name_real_commands_on_task_files(tmp_path: Path) -> None:
+    yaml = pytest.importorskip("yaml")
+    hooks = yaml.safe_load((ROOT / ".pre-commit-hooks.yaml").read_text("utf-8"))
+    assert {h["id"] for h in hooks} == {"rtask-fmt", "rtask-check", "rtask-lint"}
+    good, bad = tmp_path / "good.task", tmp_path / "bad.task"
+    good.write_text("reach orange\n")
+    bad.write_text("reach orange wall y <= 20\n")  # checks, fmt-clean, but lint L316
+    for hook in hooks:
+        program, command = hook["entry"].split()
+        assert program == "rtask" and hook["language"] == "python"
+        assert re.search(hook["files"], "programs/x.task")
+        assert not re.search(hook["files"], "x.task.bak")
+        assert run(command, good)[0] == 0
+    assert run("lint", bad)[0] == 1
