@@ -14,7 +14,7 @@ import pytest
 
 import reactive_dsl
 
-BASE = {"reactive_dsl", "reactive_dsl.errors", "reactive_dsl.resources"}
+BASE = {"reactive_dsl", "reactive_dsl.errors", "reactive_dsl.resources", "reactive_dsl.display"}
 ALLOWED: dict[str, set[str]] = {
     "language": BASE,
     "lint": BASE | {"reactive_dsl.language"},

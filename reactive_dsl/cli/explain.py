@@ -30,7 +30,14 @@ from reactive_dsl.cli.common import (
     stderr,
     stdout,
 )
+from reactive_dsl.display import length
 from reactive_dsl.errors import ReactiveDSLError
+
+
+def _say(*objects: Any) -> None:
+    """Print wrapped at the terminal's width between words (the shared console soft-wraps,
+    leaving long lines to the terminal, which splits words)."""
+    stdout.print(*objects, soft_wrap=False)
 
 
 def _fail(message: str) -> typer.Exit:
@@ -79,11 +86,49 @@ def _add_row(table: Table, *cells: str | Text) -> None:
     table.add_row(*(c if isinstance(c, Text) else Text(c) for c in cells))
 
 
+def fit_between_words(table: Table, width: int) -> Table:
+    """Fix the widths of ``table``'s wrapping columns so that it fits ``width`` characters
+    and, where it can, every cell wraps between words (rich narrows the widest column first
+    and folds whatever word no longer fits: ``position_margin_`` / ``rad`` at 80 columns).
+
+    Each wrapping column keeps at least its longest word; the excess is taken from the
+    columns with the most room above that, one character at a time.
+    """
+    cols = table.columns
+    cells = [[c if isinstance(c, Text) else Text(str(c)) for c in col._cells] for col in cols]
+    header = [len(str(col.header)) for col in cols]
+    natural = [
+        max([header[i]] + [len(line) for c in cells[i] for line in c.plain.split("\n")])
+        for i in range(len(cols))
+    ]
+    words = [
+        max(
+            [1]
+            + [len(w) for c in cells[i] for w in c.plain.split()]
+            + [len(w) for w in str(cols[i].header).split()]
+        )
+        for i in range(len(cols))
+    ]
+    pad = sum(table._get_padding_width(i) for i in range(len(cols)))
+    room = width - table._extra_width - pad
+    widths = list(natural)
+    wrapping = [i for i, col in enumerate(cols) if not col.no_wrap]
+    while sum(widths) > room:
+        slack = {i: widths[i] - words[i] for i in wrapping}
+        i = max(slack, key=lambda k: slack[k], default=None)
+        if i is None or slack[i] <= 0:
+            break  # a word longer than the room: rich folds it
+        widths[i] -= 1
+    for i in wrapping:
+        cols[i].width = widths[i]
+    return table
+
+
 def print_program(info: dict[str, Any]) -> None:
     """The compiled problem as rich tables."""
     qp = info["qp"]
-    stdout.print(Text(info["program"], style="bold"))
-    stdout.print(
+    _say(Text(info["program"], style="bold"))
+    _say(
         Text(
             f"{info['action']} {info['target']}; robust {'on' if info['robust'] else 'off'}; "
             f"QP: {qp['variables']} variables, {qp['rows']} rows + the joint box, "
@@ -102,8 +147,8 @@ def print_program(info: dict[str, Any]) -> None:
         _add_row(mods, m["kind"], _where(m["span"]), m["text"], to)
     if not info["modifiers"]:
         _add_row(mods, "(none)", "", "", "")
-    stdout.print(mods)
-    fams = _table("constraint families", ("family", False), ("span", True), ("QP rows", True),
+    _say(fit_between_words(mods, stdout.width))
+    fams = _table("constraint families", ("family", False), ("span", True), ("QP rows", False),
                   ("kind", True), ("parameters (SI)", False))  # fmt: skip
     for f in info["families"]:
         name = Text(f["name"], style="bold")
@@ -114,7 +159,7 @@ def print_program(info: dict[str, Any]) -> None:
         name.append(f"\neq. {f['equation']}")
         kind = "hard" if f["hard"] else "relaxable"
         _add_row(fams, name, _where(f["span"]), _rows(f["rows"]), kind, _params(f["parameters"]))
-    stdout.print(fams)
+    _say(fit_between_words(fams, stdout.width))
     objs = _table("objectives", ("objective", False), ("span", True), ("parameters (SI)", False),
                   ("eq.", True))  # fmt: skip
     for o in info["objectives"]:
@@ -122,7 +167,7 @@ def print_program(info: dict[str, Any]) -> None:
         if o["frames"]:
             name.append(f"\nframes: {', '.join(o['frames'])}")
         _add_row(objs, name, _where(o["span"]), _params(o["parameters"]), o["equation"])
-    stdout.print(objs)
+    _say(fit_between_words(objs, stdout.width))
 
 
 def _vec(v: list[float | None] | None, scale: float = 1.0, unit: str = "") -> str:
@@ -140,23 +185,23 @@ def print_cycle(info: dict[str, Any]) -> None:
     head = Text(f"cycle {info['cycle']} of {info['cycles']} (t = {info['t_s']:.3f} s), ")
     head.append(f"phase {info['phase']}, QP ")
     head.append(info["status"], style=status_style)
-    stdout.print(head)
+    _say(head)
     facts = Table(show_header=False, box=None, pad_edge=False)
     facts.add_column(style="bold")
     facts.add_column()
     facts.add_row("TCP", _vec(info.get("tcp_m"), 1000, " mm"))
     facts.add_row("goal", _vec(info.get("goal_m"), 1000, " mm"))
     if "error_m" in info:
-        facts.add_row("error", f"{info['error_m'] * 1000:.1f} mm")
+        facts.add_row("error", length(info["error_m"]))
     for name, margin in info.get("wall_margin_m", {}).items():
-        facts.add_row(Text(name), "-" if margin is None else f"margin {margin * 1000:.1f} mm")
+        facts.add_row(Text(name), "-" if margin is None else f"margin {length(margin)}")
     if info.get("feature_px") is not None and info["feature_px"][0] is not None:
         m = info.get("feature_margin_px")
         extra = f", {m:.1f} px from the border" if m is not None else ""
         facts.add_row("target pixel", _vec(info["feature_px"], 1, " px") + extra)
     facts.add_row("push applied", _vec(info.get("push_N"), 1, " N"))
     facts.add_row("force estimated", _vec(info.get("force_est_N"), 1, " N"))
-    stdout.print(facts)
+    _say(fit_between_words(facts, stdout.width))
     rows = _table(f"QP rows at cycle {info['cycle']}", ("constraint", False), ("span", True),
                   ("rows", True), ("active (at a bound)", False), ("slack", True))  # fmt: skip
     for b in info["blocks"]:
@@ -169,14 +214,14 @@ def print_cycle(info: dict[str, Any]) -> None:
             _rows({"start": r["start"], "stop": r["stop"], "count": r["stop"] - r["start"]}),
             ", ".join(b["active"]) or "-", slack,
         )  # fmt: skip
-    stdout.print(rows)
+    _say(fit_between_words(rows, stdout.width))
     box = info["joint_box_active"]
     if box:
         joints = ", ".join(f"{j['joint']} ({j['side']})" for j in box)
-        stdout.print(Text(f"joint invariant bounds (3) at a bound: {joints}"))
+        _say(Text(f"joint invariant bounds (3) at a bound: {joints}"))
     limited = info["limited_by"]
     if limited:
-        stdout.print(Text("limited by the program:", style="bold"))
+        _say(Text("limited by the program:", style="bold"))
         for b in limited:
             what = []
             if b["active"]:
@@ -187,14 +232,14 @@ def print_cycle(info: dict[str, Any]) -> None:
             line = Text("  ")
             line.append(f"`{b['text']}`", style="bold")
             line.append(f" at {_where(b['span'])} ({b['name']}: {what})")
-            stdout.print(line)
+            _say(line)
     builtin = info["built_in_active"]
     if builtin:
         names = ", ".join(f"{b['name']} ({', '.join(b['active'] or b['relaxed'])})"
                           for b in builtin)  # fmt: skip
-        stdout.print(Text(f"built-in limits at a bound: {names}"))
+        _say(Text(f"built-in limits at a bound: {names}"))
     if not limited and not builtin and not box:
-        stdout.print(Text("no constraint was at a bound: the arm followed the plan"))
+        _say(Text("no constraint was at a bound: the arm followed the plan"))
 
 
 def explain_cmd(

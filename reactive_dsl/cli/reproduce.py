@@ -22,6 +22,7 @@ from reactive_dsl.cli.common import (
     stdout,
     write_report_files,
 )
+from reactive_dsl.display import length
 from reactive_dsl.errors import ReactiveDSLError
 
 #: The paper's case study (programs/case_study.task), built in so `rtask reproduce` runs from
@@ -34,7 +35,7 @@ CASE_STUDY_PROGRAM = (
 def reproduce_cmd(
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Write both runs here (robust/ and nominal/)."),
+        typer.Option("--out", "-o", help="Write both runs here (robust/ and non_robust/)."),
     ] = None,
     file: Annotated[
         str | None, typer.Option("--program", help="Another program (default: the case study).")
@@ -112,12 +113,13 @@ def reproduce_cmd(
         raise typer.Exit(_episodes(program, src_name, cfg, episodes, seed, out, workers))
     runs = {}
     try:
-        for label, robust in (("robust", True), ("nominal", False)):
+        for label, robust in (("robust", True), ("non_robust", False)):
             cfg = RunConfig(
                 scenario=scenario, robust=robust, seed=seed, duration=duration,
                 perception=perception.value, errors=errors, error_scale=error_scale,
             )  # fmt: skip
-            with stderr.status(f"running {src_name} ({label}, scenario {scenario})..."):
+            what = "robust" if robust else "not robust"
+            with stderr.status(f"running {src_name} ({what}, scenario {scenario})..."):
                 result = run_program(program, cfg)
             runs[label] = result
             if out is not None:
@@ -126,7 +128,7 @@ def reproduce_cmd(
     except ReactiveDSLError as e:
         stderr.print(Text(f"error: {e}", style="bold red"))
         raise typer.Exit(EXIT_BAD_INPUT) from None
-    stdout.print(comparison_table(runs["robust"].summary, runs["nominal"].summary, scenario))
+    stdout.print(comparison_table(runs["robust"].summary, runs["non_robust"].summary, scenario))
     r = runs["robust"].summary
     held = r.frames_target_outside == 0 and (
         r.wall_min_margin_m is None or r.wall_min_margin_m >= -0.001
@@ -202,7 +204,7 @@ def stats_table(stats: dict) -> Table:
         return f"{s['success_rate'] * 100:.1f} % [{lo * 100:.1f}, {hi * 100:.1f}]"
 
     def mm(v: float | None) -> str:
-        return "-" if v is None else f"{v * 1000:.2f} mm"
+        return length(v, digits=2)
 
     rows = [("success (Wilson 95 %)", rate(r), rate(n))]
     for key, label in (("runs_target_outside", "runs with the target outside"),
@@ -228,7 +230,7 @@ def comparison_table(robust, nominal, scenario: str) -> Table:
     t.add_column("paper (section 6)")
 
     def mm(v: float | None) -> str:
-        return "-" if v is None else f"{v * 1000:.1f} mm"
+        return length(v)
 
     def px(v: float | None) -> str:
         return "-" if v is None else f"{v:.1f} px"

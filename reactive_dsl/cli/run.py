@@ -38,6 +38,7 @@ from reactive_dsl.cli.common import (
     write_report_files,
     write_rerun_file,
 )
+from reactive_dsl.display import constraint_name, length
 from reactive_dsl.errors import ReactiveDSLError
 
 
@@ -71,9 +72,9 @@ def outcome_table(summary) -> Table:
     t.add_row("success", Text(str(summary.success).lower(), style=style))
     t.add_row("robust", str(summary.robust).lower())
     t.add_row("cycles / sim time", f"{summary.cycles} / {summary.sim_time_s:.2f} s")
-    t.add_row("final position error", f"{summary.final_position_error_m * 1000:.1f} mm")
+    t.add_row("final position error", length(summary.final_position_error_m))
     wm = summary.wall_min_margin_m
-    t.add_row("wall min margin", "-" if wm is None else f"{wm * 1000:.1f} mm")
+    t.add_row("wall min margin", length(wm))
     vm = summary.visibility_min_margin_px
     t.add_row("visibility min margin", "-" if vm is None else f"{vm:.1f} px")
     t.add_row("frames target outside", str(summary.frames_target_outside))
@@ -108,7 +109,11 @@ def outcome_table(summary) -> Table:
     for r in summary.relaxed:
         where = f"{r.line}:{r.column}" if r.line is not None else "built-in"
         t.add_row(
-            "relaxed", f"`{r.name}` at {where}, {r.cycles} cycles, max slack {r.max_slack:.3g}"
+            "relaxed",
+            Text(  # Text: `[tcp]` is not rich markup
+                f"`{constraint_name(r.name, r.frames)}` at {where}, {r.cycles} cycles, "
+                f"max slack {r.max_slack:.3g}"
+            ),
         )
     return t
 

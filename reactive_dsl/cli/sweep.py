@@ -46,6 +46,7 @@ from reactive_dsl.cli.common import (
     stderr,
     stdout,
 )
+from reactive_dsl.display import length
 from reactive_dsl.errors import ReactiveDSLError
 
 EXIT_INTERRUPTED = 130
@@ -309,7 +310,7 @@ def _table(sweep: dict) -> Table:
             str(p["robust"]).lower(),
             str(p["episodes"]),
             shown,
-            "-" if wm is None else f"{wm * 1000:.1f} mm",
+            length(wm),
             "-" if vm is None else f"{vm:.1f} px",
             str(p["errors"]),
         )

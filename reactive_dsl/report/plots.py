@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from reactive_dsl.display import length
 from reactive_dsl.report.inputs import STATUS_NAMES, PlotInputs, WallLine, walls_of
 
 DPI = 110
@@ -45,6 +46,16 @@ def _figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (8.0, 4.5)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, cols, squeeze=False, **kw)
     return fig, axes
+
+
+#: Colour of a limit line in the joints figure; no joint is drawn in it.
+LIMIT_COLOUR = "black"
+#: Joint colours: matplotlib's tab10 without red (a joint in red read as a limit line) and
+#: without grey (the push shading), cycled beyond eight joints.
+JOINT_COLOURS = (
+    "tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive",
+    "tab:cyan",
+)  # fmt: skip
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -81,8 +92,31 @@ def program_line(text: str) -> str:
     return " ".join(" ".join(code).split())
 
 
+def as_run(text: str, robust: bool | None) -> str:
+    """The program line as it ran: a run with robust bounds off (``--no-robust``) drops the
+    program's ``robust`` modifier and says so, so its figures never read as robust ones."""
+    line = program_line(text)
+    if robust is not False or not line:
+        return line
+    from reactive_dsl.errors import ReactiveDSLError
+    from reactive_dsl.language import format_program, parse
+
+    try:
+        program = parse(text)
+    except ReactiveDSLError:
+        return f"{line}  (robust bounds off)"
+    ins = program.instruction
+    kept = tuple(m for m in ins.modifiers if m.kind != "robust")
+    if len(kept) == len(ins.modifiers):
+        return line
+    bare = program.model_copy(
+        update={"instruction": ins.model_copy(update={"modifiers": kept}), "source": ""}
+    )
+    return f"{program_line(format_program(bare))}  (run with robust bounds off)"
+
+
 def _title(fig: Figure, summary: dict[str, Any], what: str) -> None:
-    program = program_line(summary.get("program", ""))
+    program = as_run(summary.get("program", ""), summary.get("robust"))
     extra = f"\n{program}" if program else ""
     fig.suptitle(f"{what}{extra}", fontsize=10)
 
@@ -175,7 +209,7 @@ def plot_paths_top(trace: Trace, summary: dict[str, Any], path: Path, inp: PlotI
         axm.set_xlabel("time (s)")
         axm.set_ylabel("signed distance to the wall (mm)")
         axm.legend(loc="best", fontsize=8)
-        axm.set_title(f"wall margins (min {wm.min() * 1000:.1f} mm)", fontsize=9)
+        axm.set_title(f"wall margins (min {length(float(wm.min()))})", fontsize=9)
     _title(fig, summary, "TCP and elbow paths and the walls (paper figs. 6, 8)")
     return _save(fig, path)
 
@@ -308,10 +342,11 @@ def plot_joints(trace: Trace, summary: dict[str, Any], path: Path, inp: PlotInpu
     push = _col(trace, "push")
     for ax, (values, label) in zip(axes[:, 0], data, strict=True):
         for j in range(values.shape[1]):
-            ax.plot(t, values[:, j], lw=0.9, label=names[j])
+            colour = JOINT_COLOURS[j % len(JOINT_COLOURS)]
+            ax.plot(t, values[:, j], lw=0.9, color=colour, label=names[j])
         if bounded:
-            ax.axhline(1.0, color="tab:red", lw=1.5)
-            ax.axhline(-1.0, color="tab:red", lw=1.5)
+            ax.axhline(1.0, color=LIMIT_COLOUR, lw=1.2, ls="--", label="limit")
+            ax.axhline(-1.0, color=LIMIT_COLOUR, lw=1.2, ls="--")
             ax.set_ylim(-1.15, 1.15)
         _shade_pushes(ax, t, push)
         ax.set_ylabel(label)

@@ -17,6 +17,7 @@ import numpy as np
 from reactive_dsl.compile import CompileOptions, TaskController, compile_program
 from reactive_dsl.compile.compiler import ANGULAR_ACCEL_RAD_S2, ANGULAR_SPEED_RAD_S
 from reactive_dsl.control.otg import TaskOTG
+from reactive_dsl.display import constraint_name, length
 from reactive_dsl.errors import TaskRuntimeError
 from reactive_dsl.language.defaults import APPROACH_HEIGHT_M
 from reactive_dsl.runtime.cycle import TASK_DIM, CycleFunctions
@@ -326,7 +327,7 @@ class Interpreter:
             return
         if arrived:
             if st.phase == "reach":
-                self._finish("reached", f"within {err * 1000:.1f} mm of the goal")
+                self._finish("reached", f"within {length(err)} of the goal")
                 return
             if st.phase == "pregrasp":
                 self._set_phase("approach", t)
@@ -345,7 +346,7 @@ class Interpreter:
         elif self._pushed():
             self._best_t = t  # a push holding the arm back is not a stall
         elif t - self._best_t > STALL_S and st.phase != "close" and not arrived:
-            self._finish("infeasible", f"stopped {err * 1000:.0f} mm short: {self._limiting()}")
+            self._finish("infeasible", f"stopped {length(err, 0)} short: {self._limiting()}")
 
     def _lost_message(self, m: Measurements, seen: bool) -> str:
         name = f"`{self.target_name}`"
@@ -378,12 +379,13 @@ class Interpreter:
         res = self.last_result
         if res is not None:
             for rb in res.relaxed:
-                names.append(f"`{rb.name}` relaxed")
+                frames = rb.tag.frames() if hasattr(rb.tag, "frames") else ()
+                names.append(f"`{constraint_name(rb.name, frames)}` relaxed")
         for w in self.tc.walls:
             pos = r.pos[r.frame_index(w.body)]
             margin = w.sign * (pos["xyz".index(w.axis)] - w.value)
             if margin < 0.01:
-                names.append(f"`{w.name}` ({margin * 1000:.0f} mm)")
+                names.append(f"`{w.name}` ({length(margin)})")
         return ", ".join(names) if names else "no limit active; the goal may be out of reach"
 
     # ------------------------------------------------------------------ the cycle

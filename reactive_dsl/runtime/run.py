@@ -334,6 +334,7 @@ def summarise(
                     column=getattr(span, "column", None),
                     cycles=cycles,
                     max_slack=float(per_cycle.max()),
+                    frames=list(fam.frames()) if hasattr(fam, "frames") else [],
                 )
             )
     wall_names = {w.name for w in tc.walls}

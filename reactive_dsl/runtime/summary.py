@@ -36,6 +36,9 @@ class RelaxedRows(BaseModel):
     column: int | None
     cycles: int
     max_slack: float
+    #: The robot frames the relaxed rows bind (``tcp`` for task bounds, the camera for
+    #: ``keep_visible``, the wall's frame).
+    frames: list[str] = []
 
 
 class RobotInfo(BaseModel):

@@ -87,3 +87,35 @@ def test_status_names_follow_the_runtime_codes() -> None:
     from reactive_dsl.runtime.run import STATUS_CODE
 
     assert {name: i for i, name in enumerate(STATUS_NAMES)} == STATUS_CODE
+
+
+def test_joint_lines_never_share_the_limit_lines_colour(short_run, tmp_path, monkeypatch) -> None:
+    from matplotlib.colors import to_rgba
+
+    from reactive_dsl.report import plots
+
+    figures = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figures.append(fig) or path)
+    inputs = plot_inputs(short_run.result.interpreter.tc, short_run.trace, every=25)
+    plots.plot_joints(short_run.trace, short_run.result.summary.model_dump(), tmp_path, inputs)
+    (fig,) = figures
+    for ax in fig.axes:
+        limits = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+        joints = [ln for ln in ax.lines if ln.get_linestyle() != "--"]
+        if not limits:
+            continue
+        assert len(limits) == 2 and len(joints) == 7
+        limit = {to_rgba(ln.get_color()) for ln in limits}
+        colours = {to_rgba(ln.get_color()) for ln in joints}
+        assert not limit & colours and len(colours) == 7
+
+
+def test_a_run_without_robust_bounds_is_not_titled_robust(short_run) -> None:
+    from reactive_dsl.report.plots import as_run
+
+    text = short_run.result.summary.program
+    assert as_run(text, True).endswith("compliant robust")
+    off = as_run(text, False)
+    assert " robust " not in f" {off.split('(')[0]} " and off.endswith(
+        "(run with robust bounds off)"
+    )

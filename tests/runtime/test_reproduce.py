@@ -20,7 +20,7 @@ def test_reproduce_short_horizon(tmp_path: Path) -> None:
     )
     assert res.exit_code == 0, res.output
     robust = json.loads((tmp_path / "robust" / "summary.json").read_text())
-    nominal = json.loads((tmp_path / "nominal" / "summary.json").read_text())
+    nominal = json.loads((tmp_path / "non_robust" / "summary.json").read_text())
     for s in (robust, nominal):
         assert set(s) >= DESIGN_KEYS
         assert s["max_push_N"] > 20
