@@ -308,7 +308,12 @@ def write_report_files(program, cfg, result, out: Path, video: bool) -> None:
         files = write_report(program, cfg, result, out, video=video, progress=progress)
     stdout.print(Text(f"wrote {len(files.plots)} figures to {out / 'plots'}"))
     if files.video is not None:
-        stdout.print(Text(f"wrote {files.video.path} ({files.video.frames} frames)"))
+        v = files.video
+        stdout.print(Text(f"wrote {v.path} ({v.frames} frames, {v.codec})"))
+        if v.codec != "h264":
+            from reactive_dsl.report.video import MP4V_NOTE
+
+            stderr.print(Text(f"video: {MP4V_NOTE}", style="yellow"))
     elif files.video_error is not None:
         stderr.print(Text(f"video: not rendered: {files.video_error}", style="yellow"))
 

@@ -10,11 +10,13 @@ meets the table).
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import os
+import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,6 +50,8 @@ class VideoInfo:
         fps: Frames per second.
         size: ``(width, height)`` of a frame, px.
         render_s: Wall time spent rendering and encoding, s.
+        codec: ``"h264"`` (browsers play it) or ``"mp4v"`` (MPEG-4 Part 2, the fallback where
+            OpenCV's build has no H.264 encoder, as in the opencv-python wheels).
     """
 
     path: Path
@@ -55,6 +59,51 @@ class VideoInfo:
     fps: float
     size: tuple[int, int]
     render_s: float
+    codec: str = "h264"
+
+
+#: What the run says when the video could not be H.264.
+MP4V_NOTE = (
+    "encoded as MPEG-4 Part 2 (mp4v): this OpenCV build has no H.264 encoder, and browsers "
+    "do not play mp4v; a desktop player does, or convert it: "
+    "ffmpeg -i run.mp4 -c:v libx264 -pix_fmt yuv420p run-h264.mp4"
+)
+
+
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[None]:
+    """Silence C-level stderr: probing for an encoder makes FFmpeg and OpenCV log errors."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+def open_writer(cv2: Any, path: Path, fps: float, size: tuple[int, int]) -> tuple[Any, str]:
+    """An mp4 writer: H.264 (``avc1``) where OpenCV has the encoder, else ``mp4v``.
+
+    Returns:
+        The opened writer and its codec, ``"h264"`` or ``"mp4v"``.
+
+    Raises:
+        RenderError: Neither encoder opens.
+    """
+    with _quiet_stderr():
+        writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"avc1"), fps, size)
+    if writer.isOpened():
+        return writer, "h264"
+    writer.release()
+    path.unlink(missing_ok=True)
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+    if not writer.isOpened():
+        raise RenderError(f"cannot open an H.264 or mp4v video writer for {path}")
+    return writer, "mp4v"
 
 
 @dataclass(frozen=True)
@@ -348,11 +397,12 @@ def write_video(
     frame_size = (width + eye_w, height)
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    writer = cv2.VideoWriter(str(out_path), cv2.VideoWriter_fourcc(*"mp4v"), fps, frame_size)
-    if not writer.isOpened():
+    try:
+        writer, codec = open_writer(cv2, out_path, fps, frame_size)
+    except RenderError:
         ext.close()
         eye.close()
-        raise RenderError(f"cannot open an mp4v video writer for {out_path}")
+        raise
     lo, hi = _workspace(trace)
     walls = _walls(program)
     boxes = [_wall_box(w, lo, hi) for w in walls]
@@ -384,7 +434,7 @@ def write_video(
         eye.close()
     if progress is not None:
         progress(len(frames), len(frames))
-    return VideoInfo(out_path, len(frames), fps, frame_size, time.perf_counter() - t0)
+    return VideoInfo(out_path, len(frames), fps, frame_size, time.perf_counter() - t0, codec)
 
 
 def _overlay_external(cv2, img, rp: _Replay, trace, k: int, boxes, has) -> None:

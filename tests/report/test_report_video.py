@@ -79,7 +79,40 @@ def test_rtask_run_writes_plots_and_video(tmp_path: Path) -> None:
         pytest.skip("offscreen rendering unavailable on this machine (EGL)")
     cap = cv2.VideoCapture(str(tmp_path / "run.mp4"))
     assert cap.get(cv2.CAP_PROP_FRAME_COUNT) > 0
+    fourcc = int(cap.get(cv2.CAP_PROP_FOURCC)).to_bytes(4, "little").decode("ascii", "replace")
     cap.release()
+    # H.264 where OpenCV has the encoder; otherwise mp4v, and the run says so
+    if "mp4v)" in res.output:
+        assert fourcc in ("mp4v", "FMP4") and "this OpenCV build has no H.264 encoder" in res.output
+    else:
+        assert "h264)" in res.output and fourcc in ("avc1", "h264", "H264")
+
+
+def test_the_writer_prefers_h264_and_falls_back_to_mp4v(tmp_path: Path, monkeypatch) -> None:
+    from reactive_dsl.report.video import open_writer
+
+    writer, codec = open_writer(cv2, tmp_path / "a.mp4", 25.0, (64, 48))
+    writer.release()
+    assert codec in ("h264", "mp4v")
+    asked = []
+    real_writer = cv2.VideoWriter
+
+    class NoH264:
+        def __init__(self, path, fourcc, fps, size):
+            asked.append(fourcc)
+            self.real = real_writer(path, fourcc, fps, size)
+
+        def isOpened(self):
+            return len(asked) > 1 and self.real.isOpened()
+
+        def release(self):
+            self.real.release()
+
+    monkeypatch.setattr(cv2, "VideoWriter", NoH264)
+    writer, codec = open_writer(cv2, tmp_path / "b.mp4", 25.0, (64, 48))
+    writer.release()
+    assert codec == "mp4v"
+    assert asked == [cv2.VideoWriter_fourcc(*"avc1"), cv2.VideoWriter_fourcc(*"mp4v")]
 
 
 def test_rtask_run_no_video(tmp_path: Path) -> None:
