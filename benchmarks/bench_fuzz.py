@@ -11,6 +11,9 @@ diagnostic with a real span; on success lint, fmt and re-check agree) are checke
 An input over the budget is timed twice more and keeps its fastest time, so a scheduler
 hiccup on a shared machine is not reported as a slow input; both figures are printed. Exits 1
 if any input failed or still exceeds the budget.
+
+Needs: a source checkout (it reuses ``tests/language/fuzzing.py``) and the ``test`` extra
+(hypothesis): ``pip install -e '.[test]'``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,8 @@
 """Perception timings: detector per 320x240 frame (MuJoCo renders if available), estimate().
 
 Run: ``python benchmarks/bench_perception.py``. Prints one line per measurement.
+
+Needs: only the package's own dependencies (``pip install .``); the render timing needs EGL.
 """
 
 from __future__ import annotations

@@ -12,6 +12,8 @@ Also measured: the single-QP alternative to the lexicographic stage 2 (stage-1 H
 small null-space weight ``w·H2``), and its task-acceleration error against the two-stage answer.
 ``--all`` additionally tries CasADi conic plugins that are not in the supported list and reports
 whether they agree with DAQP's own Python API.
+
+Needs: the ``bench`` (or ``test``) extra for DAQP's own Python API: ``pip install '.[bench]'``.
 """
 
 from __future__ import annotations

@@ -15,6 +15,8 @@ Measured per call (median and 99th percentile, µs):
 
 Real-time factor (simulated seconds per wall-clock second, > 1 is faster than real time) of a
 headless Sim holding its reference, without and with the camera at 30 Hz.
+
+Needs: only the package's own dependencies (``pip install .``); the render timing needs EGL.
 """
 
 from __future__ import annotations

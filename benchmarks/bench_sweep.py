@@ -13,6 +13,8 @@ early; the simulated seconds are printed). Figures:
 - on Ray for each worker count: Ray's start-up, the whole ``run_many`` (actors start, import
   and build once each), and the steady rate between the first and the last result;
 - the machine's load average before and after (the machine may be shared).
+
+Needs: only the package's own dependencies (Ray is one of them): ``pip install .``.
 """
 
 from __future__ import annotations

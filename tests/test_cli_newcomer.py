@@ -242,3 +242,8 @@ def test_pre_commit_hooks_name_real_commands_on_task_files(tmp_path: Path) -> No
         assert not re.search(hook["files"], "x.task.bak")
         assert run(command, good)[0] == 0
     assert run("lint", bad)[0] == 1
+
+
+def test_shell_completion_is_on() -> None:
+    code, out = run("--help")
+    assert code == 0 and "--install-completion" in out and "--show-completion" in out

@@ -11,6 +11,12 @@ from rich.text import Text
 
 from reactive_dsl.cli.common import EXIT_OK, stderr, stdout
 
+#: What `rtask bench` says without mink (the `bench` extra).
+MINK_MISSING = (
+    "mink is not installed; the comparison with it needs the bench extra: "
+    "pip install 'reactive-dsl[bench]'"
+)
+
 
 def bench_cmd(
     out: Annotated[
@@ -46,6 +52,8 @@ def bench_cmd(
         t.add_row("mink (update + solve_ik)", f"{mk['p50']:.1f}", f"{mk['p99']:.1f}",
                   f"{mk['max']:.1f}")  # fmt: skip
         t.add_row("ratio ours / mink (p50)", f"{r['ratio_vs_mink']:.2f}", "", "")
+    else:
+        t.add_row("mink (update + solve_ik)", "-", "", "not installed")
     fw = r["machine_jitter_us"]
     t.add_row("fixed workload (machine jitter)", f"{fw['p50']:.1f}", f"{fw['p99']:.1f}",
               f"{fw['max']:.1f}")  # fmt: skip
@@ -67,6 +75,8 @@ def bench_cmd(
     t.add_row("real-time factor, truth / camera", rtf, "", "")
     t.add_row("bytes allocated per step", f"{r['alloc_bytes_per_step']:.0f}", "", "")
     stdout.print(t)
+    if r["mink_us"] is None:
+        stderr.print(Text(f"mink: not measured, {MINK_MISSING}", style="yellow"))
     if out is not None:
         out.write_text(json.dumps(r, indent=2) + "\n")
         stdout.print(Text(f"wrote {out}"))

@@ -26,3 +26,16 @@ def test_bench_quick_writes_the_contract_keys(tmp_path: Path) -> None:
     assert r["scaling_dof"][0]["dof"] == 7 and r["scaling_dof"][0]["p50"] > 0
     assert r["machine_jitter_us"]["p50"] > 0 and r["step_interleaved_us"]["p50"] > 0
     assert set(r["jit"]) == {"compiled", "p50", "vm_p50"} and r["jit"]["vm_p50"] > 0
+    # without mink (the bench extra) the table says so and how to get it, not an empty row
+    import reactive_dsl.bench
+
+    without = {**r, "mink_us": None, "ratio_vs_mink": None}
+    real = reactive_dsl.bench.run_bench
+    try:
+        reactive_dsl.bench.run_bench = lambda quick=False: without
+        res = CliRunner().invoke(app, ["bench", "--quick"])
+    finally:
+        reactive_dsl.bench.run_bench = real
+    assert res.exit_code == 0, res.output
+    assert "not installed" in res.output
+    assert "pip install 'reactive-dsl[bench]'" in res.output
