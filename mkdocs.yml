@@ -51,9 +51,11 @@ nav:
       - Reference: language.md
       - Editors: editors.md
   - Running:
+      - What a run writes: outputs.md
       - Watching a run: viewing.md
       - The case study reproduced: reproduction.md
       - Performance: performance.md
+      - Many episodes: scaling.md
   - Inside:
       - Architecture: architecture.md
       - Controller: control.md

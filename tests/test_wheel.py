@@ -24,6 +24,7 @@ import reactive_dsl
 from reactive_dsl.language import parse
 from reactive_dsl.resources import grammar_path
 from reactive_dsl.robot import ARM_PATH, SCENE_PATH, Robot
+from reactive_dsl.runtime.summary import shipped_schema_path
 
 pkg = pathlib.Path(reactive_dsl.__file__).resolve().parent
 scenarios = pkg / "sim" / "scenarios"
@@ -34,6 +35,7 @@ print(json.dumps({
     "grammar": str(grammar_path().resolve()),
     "walls": [w.value_m for w in program.instruction.walls],
     "robot": repr(robot),
+    "schema": str(shipped_schema_path().resolve()) if shipped_schema_path().is_file() else None,
     "assets": [str(p.resolve()) for p in (SCENE_PATH, ARM_PATH) if p.is_file()],
     "scenarios": {
         name: bool(tomllib.loads((scenarios / name).read_text("utf-8")))
@@ -97,6 +99,7 @@ def test_wheel_installs_into_a_fresh_venv_and_works(tmp_path: Path) -> None:
         str(package / "robot" / "assets" / "panda_arm.xml"),
     ]
     assert facts["scenarios"] == {"nominal.toml": True, "push.toml": True}
+    assert facts["schema"] == str(package / "runtime" / "summary.schema.json")
 
     # The venv's own console script, as a user runs it: the bundled examples (shipped inside
     # the package), a starter program, and a short simulated run of an example.

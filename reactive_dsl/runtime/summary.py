@@ -96,3 +96,33 @@ class Summary(BaseModel):
     wall_relaxed_cycles: int = 0
     #: The world's errors in force (magnitudes and constant draws); {} for an exact world.
     errors: dict[str, Any] = {}
+
+
+#: The JSON Schema of ``summary.json``, generated from :class:`Summary` and shipped beside this
+#: module. Regenerate it after changing the model (a test compares the two):
+#: ``python -m reactive_dsl.runtime.summary > reactive_dsl/runtime/summary.schema.json``
+SCHEMA_FILE = "summary.schema.json"
+
+
+def summary_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of ``summary.json``, from the pydantic model."""
+    schema = Summary.model_json_schema(mode="serialization")
+    schema["description"] = (
+        "summary.json, written by `rtask run --out DIR` (docs/outputs.md). Generated from "
+        "reactive_dsl.runtime.summary.Summary; do not edit by hand."
+    )
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}
+
+
+def shipped_schema_path():
+    """Where the package ships the schema (``reactive_dsl/runtime/summary.schema.json``)."""
+    from pathlib import Path
+
+    return Path(__file__).with_name(SCHEMA_FILE)
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+
+    sys.stdout.write(json.dumps(summary_schema(), indent=2, ensure_ascii=False) + "\n")
