@@ -55,7 +55,7 @@ nav:
       - Watching a run: viewing.md
       - The case study reproduced: reproduction.md
       - Performance: performance.md
-      - Many episodes: scaling.md
+      - Many episodes (sweep, Ray): scaling.md
   - Inside:
       - Architecture: architecture.md
       - Controller: control.md
