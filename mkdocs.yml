@@ -55,6 +55,8 @@ nav:
       - Watching a run: viewing.md
       - The case study reproduced: reproduction.md
       - Performance: performance.md
+      - Reliability and the soak: reliability.md
+      - Embedding in your own loop: embedding.md
       - Many episodes (sweep, Ray): scaling.md
   - Inside:
       - Architecture: architecture.md

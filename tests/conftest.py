@@ -4,8 +4,9 @@
 picks its GL backend on its own first import. A test module that imports ``mujoco`` before
 ``reactive_dsl`` would otherwise leave later rendering tests in the same process on GLFW.
 
-Every summary.json a test writes through ``write_outputs`` (run, reproduce, the CLI) is
-checked against the JSON Schema the package ships, as it is written.
+Every summary.json a test writes through ``write_summary`` (run, reproduce, the CLI, the
+episode runner in this process) is checked against the JSON Schema the package ships, as it
+is written.
 """
 
 import json
@@ -15,7 +16,7 @@ import pytest
 
 import reactive_dsl  # noqa: F401
 
-#: Every summary.json the session wrote through ``write_outputs`` and validated.
+#: Every summary.json the session wrote through ``write_summary`` and validated.
 VALIDATED_SUMMARIES: list[Path] = []
 
 
@@ -35,24 +36,23 @@ def validate_summary(path: Path) -> None:
 
 @pytest.fixture(autouse=True, scope="session")
 def _every_written_summary_validates():
-    """Wrap ``write_outputs`` for the whole session (see the module docstring)."""
+    """Wrap ``write_summary`` for the whole session (see the module docstring)."""
     from reactive_dsl.runtime import run
 
-    real = run.write_outputs
+    real = run.write_summary
 
-    def checked(result, out, *args, **kwargs):
-        written = real(result, out, *args, **kwargs)
+    def checked(summary, out, *args, **kwargs):
+        written = real(summary, out, *args, **kwargs)
         path = Path(out) / "summary.json"
-        if path.is_file():
-            validate_summary(path)
-            VALIDATED_SUMMARIES.append(path)
+        validate_summary(path)
+        VALIDATED_SUMMARIES.append(path)
         return written
 
-    run.write_outputs = checked
+    run.write_summary = checked
     try:
         yield
     finally:
-        run.write_outputs = real
+        run.write_summary = real
 
 
 @pytest.fixture

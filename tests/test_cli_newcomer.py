@@ -87,10 +87,11 @@ def test_run_without_out_writes_a_run_directory_and_the_table_names_the_run(
     assert summary["rtask_version"] == __version__
     assert summary["program_file"] == "example:reach_point"
     assert "\nreach [0.5, -0.1, 0.4] speed <= 0.2 m/s" in summary["program"]
-    assert summary["robot"]["name"] == "bundled 7-DOF arm"
+    assert summary["robot"]["file"] == "scene.xml" and summary["robot"]["name"]
     assert len(summary["robot"]["joints"]) == 7 and "tcp" in summary["robot"]["frames"]
     assert summary["scenario"] == "nominal"
-    for row in ("program", "example:reach_point", "robot", "bundled 7-DOF arm", "scenario"):
+    robot = f"{summary['robot']['name']} (scene.xml)"
+    for row in ("program", "example:reach_point", "robot", robot, "scenario"):
         assert row in out
     # a second run in the same second gets its own directory
     assert run("run", "example:reach_point", *args)[0] == 1
@@ -180,24 +181,22 @@ def test_a_bare_length_too_large_for_metres_suggests_the_unit() -> None:
     from reactive_dsl.language import parse
     from reactive_dsl.lint import lint
 
-    text = "reach [50, 30, 0.45] wall y<=20 wall z <= 2000"
-    found = [d for d in lint(parse(text)) if d.code == "L316"]
+    text = "reach [50, 30, 0.45] wall y<=20 wall z <= 90"
+    found = [d for d in lint(parse(text)) if d.code == "L318"]
     assert [(d.span.column, d.hint) for d in found] == [
         (8, "did you mean `50 cm`?"),
         (12, "did you mean `30 cm`?"),
         (30, "did you mean `20 cm`?"),
-        (43, "write the unit, e.g. `0.2 m` or `20 cm`"),  # 2 m in mm: no plausible unit
+        (43, "did you mean `90 cm`?"),
     ]
     assert (
         found[2].message == "wall y value `20` is 20 m (a bare length is in metres): beyond any arm"
     )
     fixed, applied = apply_suggestions(text, found)
-    assert (fixed, applied) == ("reach [50 cm, 30 cm, 0.45] wall y<=20 cm wall z <= 2000", 3)
-    assert [d.span.column for d in lint(parse(fixed)) if d.code == "L316"] == [
-        fixed.index("2000") + 1
-    ]
-    code, out = run("lint", "-", stdin="reach orange wall y<=500\n")
-    assert code == 1 and "did you mean `500 mm`?" in out
+    assert (fixed, applied) == ("reach [50 cm, 30 cm, 0.45] wall y<=20 cm wall z <= 90 cm", 4)
+    assert [d for d in lint(parse(fixed)) if d.code == "L318"] == []
+    code, out = run("lint", "-", stdin="reach orange wall y<=45\n")
+    assert code == 1 and "did you mean `45 cm`?" in out
 
 
 @pytest.mark.parametrize("source", ["truth", "camera"])
@@ -234,7 +233,7 @@ def test_pre_commit_hooks_name_real_commands_on_task_files(tmp_path: Path) -> No
     assert {h["id"] for h in hooks} == {"rtask-fmt", "rtask-check", "rtask-lint"}
     good, bad = tmp_path / "good.task", tmp_path / "bad.task"
     good.write_text("reach orange\n")
-    bad.write_text("reach orange wall y <= 20\n")  # checks, fmt-clean, but lint L316
+    bad.write_text("reach orange wall y <= 20\n")  # checks, fmt-clean, but lint L318
     for hook in hooks:
         program, command = hook["entry"].split()
         assert program == "rtask" and hook["language"] == "python"

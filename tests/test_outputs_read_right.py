@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from reactive_dsl.cli import app
 from reactive_dsl.cli.run import outcome_table
 from reactive_dsl.display import constraint_name, length
-from reactive_dsl.runtime.summary import RelaxedRows, RobotInfo, Stats, Summary
+from reactive_dsl.runtime.summary import RelaxedRows, RobotEntry, Stats, Summary
 
 
 @pytest.mark.parametrize(
@@ -46,7 +46,8 @@ def _summary(**kw) -> Summary:
         wall_min_margin_m=-3.8e-6, visibility_min_margin_px=None, frames_target_outside=0,
         joint_limit_violations=0, torque_limit_violations=0, max_push_N=0.0,
         program="reach [0.5, 0.0, 0.3] wall y >= 0.2", program_file="blocked.task",
-        robot=RobotInfo(name="my arm", file="arm.xml", joints=["j1"], frames=["tcp"]),
+        robot=RobotEntry(name="my arm", file="arm.xml", joints=["j1"], frames={}, defaults=[],
+                         notes=[]),
         scenario="push",
         relaxed=[RelaxedRows(name="task velocity", source="", line=None, column=None,
                              cycles=3, max_slack=0.01, frames=["tcp"])],

@@ -51,7 +51,16 @@ def test_run_on_a_terminal_prints_no_qpoases_banner(tmp_path: Path) -> None:
     # a wall in the way makes stage 1 infeasible: the relaxed (qpOASES) stage runs too
     program = tmp_path / "blocked.task"
     program.write_text("reach [0.5, 0.0, 0.3] wall y >= 0.2\n")
-    args = ["run", str(program), "--perception", "truth", "--no-video", "--duration", "1.0"]
+    args = [
+        "run",
+        str(program),
+        "--perception",
+        "truth",
+        "--no-video",
+        "--duration",
+        "1.0",
+        "--ignore-lint",
+    ]  # fmt: skip (lint: the target is behind the wall, L309)
     code, out = _on_a_terminal([*args, "--backend", "qpoases", "--out", "out"], tmp_path)
     assert code in (0, 1), out
     assert "rtask run" in out and "outcome" in out  # the terminal did receive the output

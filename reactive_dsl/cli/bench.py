@@ -10,6 +10,7 @@ from rich.table import Table
 from rich.text import Text
 
 from reactive_dsl.cli.common import EXIT_OK, stderr, stdout
+from reactive_dsl.jsonio import write_json
 
 #: What `rtask bench` says without mink (the `bench` extra).
 MINK_MISSING = (
@@ -28,7 +29,6 @@ def bench_cmd(
 
     Example: `rtask bench` (mink's row needs the bench extra: pip install 'reactive-dsl[bench]').
     """
-    import json
 
     from reactive_dsl.bench import run_bench
 
@@ -78,6 +78,6 @@ def bench_cmd(
     if r["mink_us"] is None:
         stderr.print(Text(f"mink: not measured, {MINK_MISSING}", style="yellow"))
     if out is not None:
-        out.write_text(json.dumps(r, indent=2) + "\n")
+        write_json(out, r)
         stdout.print(Text(f"wrote {out}"))
     raise typer.Exit(EXIT_OK)

@@ -6,6 +6,7 @@ user's own loop would (see ``examples/embed_loop.py``).
 
 from __future__ import annotations
 
+import os
 import re
 from datetime import datetime
 from pathlib import Path
@@ -28,15 +29,23 @@ from reactive_dsl.cli.common import (
     RobotOpt,
     TcpOpt,
     check_source,
-    choose,
     fail,
     print_diagnostics,
     read_source,
     rerun_available,
     stderr,
     stdout,
-    write_report_files,
     write_rerun_file,
+)
+from reactive_dsl.cli.preflight import (
+    EXIT_INTERRUPTED,
+    check_duration,
+    check_file_out,
+    lint_blocks,
+    prepare_out,
+    robot_or_exit,
+    scenario_or_exit,
+    write_run,
 )
 from reactive_dsl.display import constraint_name, length
 from reactive_dsl.errors import ReactiveDSLError
@@ -118,6 +127,28 @@ def outcome_table(summary) -> Table:
     return t
 
 
+def print_robot_header(arm) -> None:
+    """Once, before the run: the robot, its frames, and every default or assumption used."""
+    frames = ", ".join(f"{r} = {f.kind} '{f.name}'" for r, f in arm.frames.items())
+    stdout.print(Text(f"robot: {arm.name} ({arm.path.name}), {arm.n} joints; {frames}"))
+    for note in arm.notes:
+        stdout.print(Text(f"  note: {note}", style="yellow"))
+    shown = [d for d in arm.defaults if not d.startswith("frames.")]
+    if shown:
+        msg = ", ".join(shown)
+        stdout.print(Text(f"  defaults used: {msg} (set them in [limits]/home of "
+                          f"{arm.path.stem}.robot.toml)", style="yellow"))  # fmt: skip
+
+
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Replace a non-empty --out folder (an earlier run's).")
+]
+IgnoreLintOpt = Annotated[
+    bool,
+    typer.Option("--ignore-lint", help="Run even if lint finds errors (not unknown names)."),
+]
+
+
 def run_cmd(
     file: Annotated[
         str,
@@ -142,7 +173,7 @@ def run_cmd(
         Perception,
         typer.Option("--perception", help="`camera` (rendered + OpenCV) or `truth` (+ noise)."),
     ] = Perception.camera,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of noise and perception.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of noise and perception.")] = 0,
     duration: Annotated[
         float | None, typer.Option("--duration", help="Simulated seconds (default: timeout + 2).")
     ] = None,
@@ -156,6 +187,10 @@ def run_cmd(
         Path | None,
         typer.Option("--rerun", help="Also write the run as a Rerun recording (FILE.rrd)."),
     ] = None,
+    viewer: Annotated[
+        bool,
+        typer.Option("--viewer", help="Show the run live in MuJoCo's viewer (needs a display)."),
+    ] = False,
     errors: Annotated[
         str | None,
         typer.Option(
@@ -167,45 +202,54 @@ def run_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    force: ForceOpt = False,
+    ignore_lint: IgnoreLintOpt = False,
 ) -> None:
-    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input).
+    """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input,
+    130 interrupted).
 
     Example: `rtask run example:case_study --scenario push`, or
     `rtask run my.task --perception truth --no-video --out runs/try1`.
     """
-    from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta, write_outputs
+    from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta
     from reactive_dsl.sim.errors import check_errors_option
 
     if rerun is not None and not rerun_available():
         raise fail(RERUN_MISSING)
+    if viewer:
+        from reactive_dsl.report.viewer import display_problem
 
+        problem = display_problem()
+        if problem is not None:
+            raise fail(f"--viewer: {problem}")
+        # A software-rendered viewer (Mesa llvmpipe) takes every core by default and slows the
+        # controller beside it (measured: mean cycle 2.1 ms with it, 0.74 ms with one thread).
+        os.environ.setdefault("LP_NUM_THREADS", "1")
+        stderr.print(Text("note: cycle timings include the viewer's load on the machine"))
+
+    # one validation pass: nothing runs until every input is known to be usable
     src = read_source(file)
     program, diagnostics = check_source(src)
     if program is None:
         print_diagnostics([(src, diagnostics)], OutputFormat.text)
         raise typer.Exit(EXIT_BAD_INPUT)
-    try:
-        choice = choose(robot, tcp, elbow, camera)
-    except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
-    if choice.scene is None:
-        stderr.print(
-            Text(
-                f"error: {choice.path} is a URDF: `rtask run` simulates an MJCF scene (lint and "
-                "explain take a URDF; a real arm runs it through the embedding API)",
-                style="bold red",
-            )
-        )
-        raise typer.Exit(EXIT_BAD_INPUT)
-    if duration is not None and not duration > 0:
-        stderr.print(Text("error: --duration must be positive", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT)
+    choice = robot_or_exit(robot, tcp, elbow, camera)
+    lint_blocks(src, program, choice, ignore_lint)
+    check_duration(duration, program.instruction.timeout_s)
+    scenario_or_exit(scenario)
     try:
         check_errors_option(errors, error_scale)
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        raise fail(str(e)) from None
+    if rerun is not None:
+        check_file_out(rerun, "--rerun")
+    if out is None:
+        out = default_out(src.path.stem if src.path is not None else "stdin")
+    staged = prepare_out(out, force)
+    if staged is not None:
+        from reactive_dsl.sim import set_mujoco_log
+
+        set_mujoco_log(staged.staging / "mujoco.log")  # only written if MuJoCo warns
     cfg = RunConfig(
         scenario=scenario,
         robust=False if no_robust else None,
@@ -217,7 +261,10 @@ def run_cmd(
         eye_camera=choice.frames["camera"] or "camera",
         errors=errors,
         error_scale=error_scale,
+        arm=None if choice.bundled else choice.arm,
     )
+    if not choice.bundled:
+        print_robot_header(choice.arm)
     try:
         with Progress(
             TextColumn("[bold]running"),
@@ -232,20 +279,43 @@ def run_cmd(
             def progress(t: float, total: float) -> None:
                 bar.update(task, completed=t, total=total, t=t)
 
-            result = run_program(program, cfg, robot=choice.robot, progress=progress)
+            live = None
+            if viewer:
+                from reactive_dsl.report.viewer import LiveViewer
+
+                live = LiveViewer(program)
+            try:
+                result = run_program(
+                    program,
+                    cfg,
+                    robot=choice.robot,
+                    progress=progress,
+                    on_cycle=live.on_cycle if live else None,
+                )
+            finally:
+                if live is not None:
+                    live.close()
     except ReactiveDSLError as e:
-        stderr.print(Text(f"error: {e}", style="bold red"))
-        raise typer.Exit(EXIT_BAD_INPUT) from None
+        if staged is not None:
+            staged.discard()
+        raise fail(str(e)) from None
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
     summary = result.summary
     summary.program_file = "" if src.path is None else src.name
     stdout.print(outcome_table(summary))
-    if out is None:
-        out = default_out(src.path.stem if src.path is not None else "stdin")
-    write_outputs(result, out)
-    stdout.print(Text(f"wrote {out / 'summary.json'} and {out / 'trace.npz'}"))
-    write_report_files(program, cfg, result, out, video=not no_video)
+    if staged is not None:
+        write_run(program, cfg, result, staged, video=not no_video)
     stdout.print(Text(f"outputs in {out}", style="bold"))
     if rerun is not None:
         trace = {name: result.trace[name] for name in result.trace.cols} | trace_meta(result)
-        write_rerun_file(trace, summary.model_dump(), rerun)
+        try:
+            write_rerun_file(trace, summary.model_dump(), rerun)
+        except OSError as e:
+            raise fail(f"cannot write --rerun {rerun}: {e.strerror or e}") from None
+    if summary.interrupted:
+        stderr.print(Text("interrupted: the summary covers what ran", style="yellow"))
+        raise typer.Exit(EXIT_INTERRUPTED)
     raise typer.Exit(EXIT_OK if summary.success else EXIT_FAILED)

@@ -8,7 +8,6 @@ read from the simulator.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,8 +18,9 @@ import numpy as np
 
 from reactive_dsl import __version__
 from reactive_dsl.compile import CompileOptions
+from reactive_dsl.jsonio import write_json
 from reactive_dsl.runtime.interpreter import Interpreter, Measurements
-from reactive_dsl.runtime.summary import RelaxedRows, RobotInfo, Stats, Summary
+from reactive_dsl.runtime.summary import RelaxedRows, RobotEntry, RobotFrame, Stats, Summary
 from reactive_dsl.runtime.trace import PHASES, Trace
 
 SETTLE_AFTER_DONE_S = 0.5  # keep simulating briefly after the outcome, to see the arm stop
@@ -53,6 +53,9 @@ class RunConfig:
     errors: str | None = None
     #: Every error magnitude times this (1 = as given).
     error_scale: float = 1.0
+    #: What ``robot.plant.describe`` made of a user's robot file (its plant is simulated);
+    #: None for the bundled scene (or ``scene``).
+    arm: Any = None
 
 
 @dataclass
@@ -82,6 +85,7 @@ def run_program(
     robot: Any = None,
     sim: Any = None,
     progress: Callable[[float, float], None] | None = None,
+    on_cycle: Callable[[int, Trace, Any], None] | None = None,
 ) -> RunResult:
     """Run ``program`` in the simulator until its outcome (or the duration) and summarise.
 
@@ -91,6 +95,8 @@ def run_program(
         robot: the controller's model (default: the bundled arm).
         sim: a :class:`~reactive_dsl.sim.Sim` (default: the bundled scene with the scenario).
         progress: called with the simulated time and the run's length now and then.
+        on_cycle: called with ``(k, trace, sim)`` after cycle ``k`` is recorded, outside the
+            controller's step (e.g. a live viewer); it must not write into ``sim``.
     """
     from reactive_dsl.robot import Robot
     from reactive_dsl.sim import load_scenario
@@ -100,7 +106,7 @@ def run_program(
     if sim is None:
         sim = make_sim(cfg, load_scenario(cfg.scenario))
     interp = Interpreter(program, robot, compile_options(cfg))
-    return simulate(interp, sim, cfg, progress=progress)
+    return simulate(interp, sim, cfg, progress=progress, on_cycle=on_cycle)
 
 
 def compile_options(cfg: RunConfig) -> CompileOptions:
@@ -112,7 +118,9 @@ def make_sim(cfg: RunConfig, scenario: Any) -> Any:
     """The simulator a run's config asks for (the bundled scene unless ``cfg.scene``)."""
     from reactive_dsl.sim import Sim
 
-    extra = {} if cfg.scene is None else {"scene": cfg.scene}
+    extra: dict[str, Any] = {} if cfg.scene is None else {"scene": cfg.scene}
+    if cfg.arm is not None:  # a user's robot file: its described plant
+        extra = {"arm": cfg.arm}
     return Sim(
         **extra,
         errors=error_spec(cfg, scenario),
@@ -142,6 +150,7 @@ def simulate(
     cfg: RunConfig,
     *,
     progress: Callable[[float, float], None] | None = None,
+    on_cycle: Callable[[int, Trace, Any], None] | None = None,
 ) -> RunResult:
     """The run loop: reset ``interp`` and ``sim``, step both until the outcome, summarise.
 
@@ -153,7 +162,10 @@ def simulate(
         sim: the simulator, with the scenario and seed the run uses (reset to the start).
         cfg: run options (``q0``, ``duration``, perception, and what the summary records).
         progress: called with the simulated time and the run's length now and then.
+        on_cycle: called with ``(k, trace, sim)`` after cycle ``k`` is recorded, outside the
+            controller's step (e.g. a live viewer); it must not write into ``sim``.
     """
+    from reactive_dsl.robot.plant import ELBOW, TCP
     from reactive_dsl.runtime.perception_loop import PerceptionLoop
 
     program = interp.program
@@ -168,7 +180,10 @@ def simulate(
         perception = PerceptionLoop(cfg.perception, sim, robot, target_name, cfg)
     duration = cfg.duration if cfg.duration is not None else tc.timeout + 2.0
     capacity = int(np.ceil(duration / sim.dt)) + 2
-    walls = [(w.body, "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
+    # The simulator's truth is read by the file's frame names (robot.frame_names): a site, a
+    # body or a camera, whatever the role was mapped to.
+    walls = [(robot.frame_source(w.body), "xyz".index(w.axis), w.sign, w.value) for w in tc.walls]
+    tcp_name, elbow_name = robot.frame_source(TCP), robot.frame_source(ELBOW)
     n_rows = tc.qp.m
     trace = Trace(capacity, robot.n, n_rows, len(walls))
     cam_spec = robot.camera
@@ -179,93 +194,94 @@ def simulate(
     done_at = None
     wall_time = time.perf_counter()
     cols = trace.cols
-    while trace.k < capacity - 1:
-        t = meas.t
-        if perception is not None:
-            perception.update(t, m)
-        m.tau = meas.tau
-        m.gripper = meas.gripper
-        cmd = interp.step(meas.q, meas.dq, m, t)
-        k = trace.k
-        res = interp.last_result
-        cols["t"][k] = t
-        cols["q"][k] = meas.q
-        cols["dq"][k] = meas.dq
-        cols["tau"][k] = meas.tau
-        cols["q_ref"][k] = cmd.q_ref
-        cols["dq_ref"][k] = cmd.dq_ref
-        cols["tau_ff"][k] = cmd.tau_ff
-        cols["u"][k] = interp.u
-        cols["x"][k] = interp.x
-        cols["x_ref"][k] = interp.x_ref
-        cols["dx_ref"][k] = interp.dx_ref
-        cols["goal"][k] = interp.goal_position
-        if m.target_valid and m.target_position is not None:
-            cols["target_est"][k] = m.target_position
-        cols["timings_ns"][k] = interp.timings
-        cols["status"][k] = STATUS_CODE[res.status]
-        cols["slack"][k] = res.slack
-        tc.qp.active_rows(cols["active"][k], ACTIVE_TOL)
-        cols["phase"][k] = PHASES.index(cmd.status.phase)
-        cols["gripper"][k] = cmd.gripper
-        if interp.force_estimate is not None:
-            cols["force_est"][k] = interp.force_estimate
-        # ground truth from the simulator
-        tcp = sim.site_position("tcp")
-        cols["tcp_true"][k] = tcp
-        cols["elbow_true"][k] = sim.site_position("elbow")
-        if target_name is not None:
-            obj = sim.body_position(target_name)
-            cols["object_true"][k] = obj
-        for j, (body, axis, sign, value) in enumerate(walls):
-            cols["wall_margin"][k, j] = sign * (sim.site_position(body)[axis] - value)
-        if cam_spec is not None and target_name is not None:
-            cam_pos, cam_rot = sim.camera_pose()
-            c = cam_rot.T @ (obj - cam_pos)
-            if c[2] > 1e-6:
-                fu = cam_spec.focal_px * c[0] / c[2] + cam_spec.cu
-                fv = cam_spec.focal_px * c[1] / c[2] + cam_spec.cv
-                cols["feature_true"][k] = (fu, fv)
-                cols["feature_margin"][k] = min(
-                    fu, cam_spec.width - 1 - fu, fv, cam_spec.height - 1 - fv
-                )
-            else:
-                cols["feature_margin"][k] = -np.inf
-        if kv_slice is not None:
-            cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
-        cols["push"][k] = sim.push_force()
-        if hasattr(sim, "joint_state"):
-            sim.joint_state(cols["q_true"][k], cols["dq_true"][k])
-        trace.k += 1
-        if cmd.status.done and done_at is None:
-            done_at = t
-        if done_at is not None and t - done_at >= SETTLE_AFTER_DONE_S:
-            break
-        if progress is not None and k % 50 == 0:
-            progress(t, duration)
-        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
-        cols["torque_excess"][k] = getattr(sim, "torque_excess", -np.inf)
-        cols["torque_saturated"][k] = getattr(sim, "torque_saturated", False)
+    interrupted = False
+    try:
+        while trace.k < capacity - 1:
+            t = meas.t
+            if perception is not None:
+                perception.update(t, m)
+            m.tau = meas.tau
+            m.gripper = meas.gripper
+            cmd = interp.step(meas.q, meas.dq, m, t)
+            k = trace.k
+            res = interp.last_result
+            cols["t"][k] = t
+            cols["q"][k] = meas.q
+            cols["dq"][k] = meas.dq
+            cols["tau"][k] = meas.tau
+            cols["q_ref"][k] = cmd.q_ref
+            cols["dq_ref"][k] = cmd.dq_ref
+            cols["tau_ff"][k] = cmd.tau_ff
+            cols["u"][k] = interp.u
+            cols["x"][k] = interp.x
+            cols["x_ref"][k] = interp.x_ref
+            cols["dx_ref"][k] = interp.dx_ref
+            cols["goal"][k] = interp.goal_position
+            if m.target_valid and m.target_position is not None:
+                cols["target_est"][k] = m.target_position
+            cols["timings_ns"][k] = interp.timings
+            if res is not None:  # None: the first call was a fault (a braking command)
+                cols["status"][k] = STATUS_CODE[res.status]
+                cols["slack"][k] = res.slack
+                tc.qp.active_rows(cols["active"][k], ACTIVE_TOL)
+            cols["phase"][k] = PHASES.index(cmd.status.phase)
+            cols["gripper"][k] = cmd.gripper
+            if interp.force_estimate is not None:
+                cols["force_est"][k] = interp.force_estimate
+            # ground truth from the simulator
+            cols["tcp_true"][k] = sim.frame_position(tcp_name)
+            cols["elbow_true"][k] = sim.frame_position(elbow_name)
+            if target_name is not None:
+                obj = sim.body_position(target_name)
+                cols["object_true"][k] = obj
+            for j, (body, axis, sign, value) in enumerate(walls):
+                cols["wall_margin"][k, j] = sign * (sim.frame_position(body)[axis] - value)
+            if cam_spec is not None and target_name is not None:
+                cam_pos, cam_rot = sim.camera_pose()
+                c = cam_rot.T @ (obj - cam_pos)
+                if c[2] > 1e-6:
+                    fu = cam_spec.focal_px * c[0] / c[2] + cam_spec.cu
+                    fv = cam_spec.focal_px * c[1] / c[2] + cam_spec.cv
+                    cols["feature_true"][k] = (fu, fv)
+                    cols["feature_margin"][k] = min(
+                        fu, cam_spec.width - 1 - fu, fv, cam_spec.height - 1 - fv
+                    )
+                else:
+                    cols["feature_margin"][k] = -np.inf
+            if kv_slice is not None:
+                cols["visibility_on"][k] = interp.p[kv_slice][0] > 0.5
+            cols["push"][k] = sim.push_force()
+            if hasattr(sim, "joint_state"):
+                sim.joint_state(cols["q_true"][k], cols["dq_true"][k])
+            trace.k += 1
+            if on_cycle is not None:
+                on_cycle(k, trace, sim)
+            if cmd.status.done and done_at is None:
+                done_at = t
+            if done_at is not None and t - done_at >= SETTLE_AFTER_DONE_S:
+                break
+            if progress is not None and k % 50 == 0:
+                progress(t, duration)
+            meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+            cols["torque_excess"][k] = getattr(sim, "torque_excess", -np.inf)
+            cols["torque_saturated"][k] = getattr(sim, "torque_saturated", False)
+    except KeyboardInterrupt:  # SIGINT: stop, and summarise what ran
+        interrupted = True
     wall_time = time.perf_counter() - wall_time
     status = interp.status
-    if not status.done:
+    if interrupted and not status.done:
+        outcome, message = "interrupted", f"interrupted after {trace.k * sim.dt:.2f} s"
+    elif not status.done:
         outcome, message = "timeout", f"no outcome within the {duration:g} s run"
     else:
         outcome, message = status.outcome, status.message
     if outcome == "grasped" and target_name is not None and not sim.object_held(target_name):
         outcome, message = "fault", f"the gripper closed but `{target_name}` is not held"
     summary = summarise(trace, interp, sim, outcome, message, cfg, program, target_name is not None)
+    summary.interrupted = interrupted
+    summary.fault = status.fault
     meta = {"wall_time_s": wall_time, "scene": cfg.scene}
     return RunResult(summary=summary, trace=trace, interpreter=interp, meta=meta)
-
-
-def robot_name(robot: Any) -> str:
-    """The name outputs give ``robot``: the bundled arm's, else its file's stem."""
-    from reactive_dsl.robot.bundled import BUNDLED_ROBOT_NAME, SCENE_PATH
-
-    if Path(robot.source).resolve() == SCENE_PATH.resolve():
-        return BUNDLED_ROBOT_NAME
-    return Path(robot.source).stem
 
 
 def summarise(
@@ -364,12 +380,6 @@ def summarise(
         message=message,
         rtask_version=__version__,
         program=program.source.strip(),
-        robot=RobotInfo(
-            name=robot_name(robot),
-            file=str(robot.source),
-            joints=list(robot.joint_names),
-            frames=list(robot.frames),
-        ),
         scenario=cfg.scenario,
         backend=cfg.backend,
         perception=cfg.perception,
@@ -380,7 +390,30 @@ def summarise(
         wall_crossed=bool(wall_crossed),
         wall_relaxed_cycles=int(walls_relaxed),
         errors=errors_in_force(sim, cfg),
+        robot=robot_entry(robot),
     )
+
+
+def robot_entry(robot: Any) -> RobotEntry | None:
+    """``summary.json``'s ``robot``: file, joints, frames and the defaults that were used."""
+    arm = getattr(robot, "arm", None)
+    if arm is None:
+        return None
+    return RobotEntry(
+        name=arm.name,
+        file=arm.path.name,
+        joints=list(arm.joint_names),
+        frames={
+            r: RobotFrame(name=f.name, kind=f.kind, origin=f.origin) for r, f in arm.frames.items()
+        },
+        defaults=list(arm.defaults),
+        notes=list(arm.notes),
+    )
+
+
+def write_summary(summary: Summary, out: Path) -> None:
+    """``out/summary.json`` in strict JSON (non-finite numbers as null), replaced whole."""
+    write_json(out / "summary.json", summary.model_dump())
 
 
 def errors_in_force(sim: Any, cfg: RunConfig) -> dict[str, Any]:
@@ -397,9 +430,10 @@ def errors_in_force(sim: Any, cfg: RunConfig) -> dict[str, Any]:
 
 
 def write_outputs(result: RunResult, out: Path) -> None:
-    """``summary.json`` and ``trace.npz`` into ``out`` (created)."""
+    """``summary.json`` (``complete`` as the summary says: false until the caller has written
+    everything) and ``trace.npz`` into ``out`` (created)."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(result.summary.model_dump(), indent=2) + "\n")
+    write_summary(result.summary, out)
     result.trace.save(out / "trace.npz", trace_meta(result))
 
 

@@ -41,13 +41,23 @@ class RelaxedRows(BaseModel):
     frames: list[str] = []
 
 
-class RobotInfo(BaseModel):
-    """The arm a run used: its name, model file, joints and the frames the program bound."""
+class RobotFrame(BaseModel):
+    """The file's frame a role was mapped to."""
+
+    name: str
+    kind: str  # "site", "body" or "camera"
+    origin: str  # where the choice came from ("--tcp", ".robot.toml [frames]", "default ...")
+
+
+class RobotEntry(BaseModel):
+    """The robot that ran: its file, joints, frames, and which quantities are defaults."""
 
     name: str
     file: str
     joints: list[str]
-    frames: list[str]
+    frames: dict[str, RobotFrame]
+    defaults: list[str]  # e.g. "dq_max", "ddq_max", "home", "frames.tcp"
+    notes: list[str]  # what was chosen or assumed, as the run header said it
 
 
 class Summary(BaseModel):
@@ -78,13 +88,19 @@ class Summary(BaseModel):
     program: str = ""
     #: The file the program was read from (``rtask run``), "" when given as text.
     program_file: str = ""
-    robot: RobotInfo | None = None
     scenario: str = ""
     backend: str = ""
     perception: str = ""
     seed: int = 0
     relaxed: list[RelaxedRows] = []
     fallback_cycles: int = 0
+    #: False while the output folder is being written, or when the run was interrupted;
+    #: True once every file of the run is written (DESIGN.md).
+    complete: bool = False
+    #: The run was stopped by the user (SIGINT) before its outcome or its duration.
+    interrupted: bool = False
+    #: Why the controller braked, when the outcome is `fault` (runtime/safety.py codes).
+    fault: str | None = None
     #: Cycles in which a servo sat at its torque limit (the plant clipped the demand).
     torque_saturated_cycles: int = 0
     #: The target's true projection left the image while `keep_visible` was in force, whatever
@@ -96,6 +112,9 @@ class Summary(BaseModel):
     wall_relaxed_cycles: int = 0
     #: The world's errors in force (magnitudes and constant draws); {} for an exact world.
     errors: dict[str, Any] = {}
+    #: The robot that ran (file, joints, frames, which quantities are defaults); None when a
+    #: caller gave its own model without one.
+    robot: RobotEntry | None = None
 
 
 #: The JSON Schema of ``summary.json``, generated from :class:`Summary` and shipped beside this

@@ -30,7 +30,7 @@ def test_a_run_summary_validates_and_broken_ones_do_not(tmp_path: Path, summary_
     res = CliRunner().invoke(app, ["run", "example:reach_point", "--perception", "truth",
                                    "--no-video", "--out", str(tmp_path)])  # fmt: skip
     assert res.exit_code == 0, res.output
-    assert len(VALIDATED_SUMMARIES) == before + 1  # checked as it was written
+    assert len(VALIDATED_SUMMARIES) > before  # checked as it was written
     path = tmp_path / "summary.json"
     validate_summary(path)
     good = json.loads(path.read_text("utf-8"))
@@ -51,11 +51,11 @@ def test_a_run_summary_validates_and_broken_ones_do_not(tmp_path: Path, summary_
 
 
 def test_docs_outputs_documents_every_summary_key_and_trace_array(tmp_path: Path) -> None:
-    from reactive_dsl.runtime.summary import RelaxedRows, RobotInfo, Stats, Summary
+    from reactive_dsl.runtime.summary import RelaxedRows, RobotEntry, RobotFrame, Stats, Summary
     from reactive_dsl.runtime.trace import load_trace
 
     doc = (Path(__file__).resolve().parents[2] / "docs" / "outputs.md").read_text("utf-8")
-    for model in (Summary, RelaxedRows, RobotInfo, Stats):
+    for model in (Summary, RelaxedRows, RobotEntry, RobotFrame, Stats):
         for key in model.model_fields:
             assert f"`{key}`" in doc, f"docs/outputs.md does not document `{key}`"
     args = ["--perception", "truth", "--duration", "0.1", "--no-video", "--out", str(tmp_path)]

@@ -1,4 +1,4 @@
-"""L316: a bare number where a length is expected, too large to mean metres (a unit slip?).
+"""L318: a bare number where a length is expected, too large to mean metres (a unit slip?).
 
 A bare number in a wall or a point is metres (docs/language.md): ``wall y >= 20`` is a wall
 20 m away, which silently leaves the arm on the wrong side of it or nowhere near its goal.
@@ -77,13 +77,13 @@ def _check(program: Program, facts: Any) -> Iterator[Diagnostic]:
 
 
 RULE = Rule(
-    code="L316",
+    code="L318",
     needs_robot=False,
     check=_check,
     bad_examples=(
         "reach orange wall y >= 20",
         "reach [50, 0.3, 0.45]",
-        "reach orange wall z <= 800",
+        "reach orange wall z <= 80",
     ),
     good_examples=(
         "reach orange wall y >= 20 cm",
