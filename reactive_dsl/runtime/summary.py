@@ -123,12 +123,27 @@ class Summary(BaseModel):
 SCHEMA_FILE = "summary.schema.json"
 
 
+def _number_or_null(node: Any) -> Any:
+    """Every ``"type": "number"`` of ``node`` also admits null: the writer stores a non-finite
+    number as null (strict JSON has no NaN or Infinity)."""
+    if isinstance(node, dict):
+        out = {k: _number_or_null(v) for k, v in node.items()}
+        if out.get("type") == "number":
+            out["type"] = ["number", "null"]
+        return out
+    if isinstance(node, list):
+        return [_number_or_null(v) for v in node]
+    return node
+
+
 def summary_schema() -> dict[str, Any]:
-    """The JSON Schema (draft 2020-12) of ``summary.json``, from the pydantic model."""
-    schema = Summary.model_json_schema(mode="serialization")
+    """The JSON Schema (draft 2020-12) of ``summary.json``, from the pydantic model (a float
+    may be null: a non-finite number is written as null)."""
+    schema = _number_or_null(Summary.model_json_schema(mode="serialization"))
     schema["description"] = (
         "summary.json, written by `rtask run --out DIR` (docs/outputs.md). Generated from "
-        "reactive_dsl.runtime.summary.Summary; do not edit by hand."
+        "reactive_dsl.runtime.summary.Summary; do not edit by hand. A number is null where "
+        "its value was not finite (strict JSON)."
     )
     return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}
 
