@@ -48,6 +48,7 @@ nav:
       - Reference: language.md
       - Editors: editors.md
   - Running:
+      - What a run writes: outputs.md
       - Watching a run: viewing.md
       - The case study reproduced: reproduction.md
       - Performance: performance.md

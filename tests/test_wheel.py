@@ -24,6 +24,7 @@ import reactive_dsl
 from reactive_dsl.language import parse
 from reactive_dsl.resources import grammar_path
 from reactive_dsl.robot import ARM_PATH, SCENE_PATH, Robot
+from reactive_dsl.runtime.summary import shipped_schema_path
 
 pkg = pathlib.Path(reactive_dsl.__file__).resolve().parent
 scenarios = pkg / "sim" / "scenarios"
@@ -34,6 +35,7 @@ print(json.dumps({
     "grammar": str(grammar_path().resolve()),
     "walls": [w.value_m for w in program.instruction.walls],
     "robot": repr(robot),
+    "schema": str(shipped_schema_path().resolve()) if shipped_schema_path().is_file() else None,
     "assets": [str(p.resolve()) for p in (SCENE_PATH, ARM_PATH) if p.is_file()],
     "scenarios": {
         name: bool(tomllib.loads((scenarios / name).read_text("utf-8")))
@@ -97,18 +99,23 @@ def test_wheel_installs_into_a_fresh_venv_and_works(tmp_path: Path) -> None:
         str(package / "robot" / "assets" / "panda_arm.xml"),
     ]
     assert facts["scenarios"] == {"nominal.toml": True, "push.toml": True}
+    assert facts["schema"] == str(package / "runtime" / "summary.schema.json")
 
-    # The venv's own console script, as a user runs it: check, then a short simulated run.
+    # The venv's own console script, as a user runs it: the bundled examples (shipped inside
+    # the package), a starter program, and a short simulated run of an example.
     work = tmp_path / "work"
     work.mkdir()
-    (work / "prog.task").write_text("reach [0.45, 0.3, 0.35] tolerance 5 mm\n", encoding="utf-8")
     env = {"RTASK_CACHE_DIR": str(tmp_path / "cache"), "MPLCONFIGDIR": str(tmp_path / "mpl")}
-    checked = _ok(_run([rtask, "check", "prog.task"], cwd=work, env=env))
-    assert checked.stdout.strip() == "prog.task: ok"
     version = _ok(_run([rtask, "--version"], cwd=work, env=env))
     assert version.stdout.strip().startswith("rtask ")
+    listed = _ok(_run([rtask, "examples"], cwd=work, env=env)).stdout
+    assert str(package / "examples") in listed and "case_study" in listed
+    checked = _ok(_run([rtask, "check", "example:case_study"], cwd=work, env=env))
+    assert checked.stdout.strip() == "example:case_study: ok"
+    _ok(_run([rtask, "init"], cwd=work, env=env))
+    _ok(_run([rtask, "lint", "task.task"], cwd=work, env=env))
     args = ["--perception", "truth", "--no-video", "--scenario", "push", "--out", "out"]
-    _ok(_run([rtask, "run", "prog.task", *args], cwd=work, env=env))
+    _ok(_run([rtask, "run", "example:reach_point", *args], cwd=work, env=env))
     summary = json.loads((work / "out" / "summary.json").read_text("utf-8"))
     assert summary["outcome"] == "reached", summary["message"]
     assert (work / "out" / "trace.npz").is_file()

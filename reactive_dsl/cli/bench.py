@@ -12,6 +12,12 @@ from rich.text import Text
 from reactive_dsl.cli.common import EXIT_OK, stderr, stdout
 from reactive_dsl.jsonio import write_json
 
+#: What `rtask bench` says without mink (the `bench` extra).
+MINK_MISSING = (
+    "mink is not installed; the comparison with it needs the bench extra: "
+    "pip install 'reactive-dsl[bench]'"
+)
+
 
 def bench_cmd(
     out: Annotated[
@@ -19,7 +25,10 @@ def bench_cmd(
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Fewer cycles (a smoke run).")] = False,
 ) -> None:
-    """Time the controller step, its parts, mink beside it, scaling and real-time factors."""
+    """Time the controller step, its parts, mink beside it, scaling and real-time factors.
+
+    Example: `rtask bench` (mink's row needs the bench extra: pip install 'reactive-dsl[bench]').
+    """
 
     from reactive_dsl.bench import run_bench
 
@@ -43,6 +52,8 @@ def bench_cmd(
         t.add_row("mink (update + solve_ik)", f"{mk['p50']:.1f}", f"{mk['p99']:.1f}",
                   f"{mk['max']:.1f}")  # fmt: skip
         t.add_row("ratio ours / mink (p50)", f"{r['ratio_vs_mink']:.2f}", "", "")
+    else:
+        t.add_row("mink (update + solve_ik)", "-", "", "not installed")
     fw = r["machine_jitter_us"]
     t.add_row("fixed workload (machine jitter)", f"{fw['p50']:.1f}", f"{fw['p99']:.1f}",
               f"{fw['max']:.1f}")  # fmt: skip
@@ -64,6 +75,8 @@ def bench_cmd(
     t.add_row("real-time factor, truth / camera", rtf, "", "")
     t.add_row("bytes allocated per step", f"{r['alloc_bytes_per_step']:.0f}", "", "")
     stdout.print(t)
+    if r["mink_us"] is None:
+        stderr.print(Text(f"mink: not measured, {MINK_MISSING}", style="yellow"))
     if out is not None:
         write_json(out, r)
         stdout.print(Text(f"wrote {out}"))

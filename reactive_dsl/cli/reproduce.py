@@ -33,6 +33,7 @@ from reactive_dsl.cli.preflight import (
     scenario_or_exit,
     write_files,
 )
+from reactive_dsl.display import length
 from reactive_dsl.errors import ReactiveDSLError
 
 #: The paper's case study (programs/case_study.task), built in so `rtask reproduce` runs from
@@ -45,7 +46,7 @@ CASE_STUDY_PROGRAM = (
 def reproduce_cmd(
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Write both runs here (robust/ and nominal/)."),
+        typer.Option("--out", "-o", help="Write both runs here (robust/ and non_robust/)."),
     ] = None,
     file: Annotated[
         str | None, typer.Option("--program", help="Another program (default: the case study).")
@@ -94,6 +95,8 @@ def reproduce_cmd(
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 
     Exit 0 when the robust run keeps the target in the image and the walls hold, 1 otherwise.
+
+    Example: `rtask reproduce --out repro` (writes repro/robust/ and repro/non_robust/).
     """
     from reactive_dsl.language import check
     from reactive_dsl.runtime.run import RunConfig, run_program
@@ -144,13 +147,14 @@ def reproduce_cmd(
         raise typer.Exit(code)
     runs = {}
     try:
-        for label, robust in (("robust", True), ("nominal", False)):
+        for label, robust in (("robust", True), ("non_robust", False)):
             cfg = RunConfig(
                 scenario=scenario, robust=robust, seed=seed, duration=duration,
                 perception=perception.value, errors=errors, error_scale=error_scale,
                 calibration=None if calibration is None else str(calibration),
             )  # fmt: skip
-            with stderr.status(f"running {src.name} ({label}, scenario {scenario})..."):
+            what = "robust" if robust else "not robust"
+            with stderr.status(f"running {src.name} ({what}, scenario {scenario})..."):
                 result = run_program(program, cfg)
             runs[label] = result
             if staged is not None:
@@ -175,7 +179,7 @@ def reproduce_cmd(
     if any(r.summary.interrupted for r in runs.values()):
         stderr.print(Text("interrupted: the summaries cover what ran", style="yellow"))
         raise typer.Exit(EXIT_INTERRUPTED)
-    stdout.print(comparison_table(runs["robust"].summary, runs["nominal"].summary, scenario))
+    stdout.print(comparison_table(runs["robust"].summary, runs["non_robust"].summary, scenario))
     r = runs["robust"].summary
     held = r.frames_target_outside == 0 and (
         r.wall_min_margin_m is None or r.wall_min_margin_m >= -0.001
@@ -270,7 +274,7 @@ def stats_table(stats: dict) -> Table:
         return f"{s['success_rate'] * 100:.1f} % [{lo * 100:.1f}, {hi * 100:.1f}]"
 
     def mm(v: float | None) -> str:
-        return "-" if v is None else f"{v * 1000:.2f} mm"
+        return length(v, digits=2)
 
     rows = [("success (Wilson 95 %)", rate(r), rate(n))]
     for key, label in (("runs_target_outside", "runs with the target outside"),
@@ -296,7 +300,7 @@ def comparison_table(robust, nominal, scenario: str) -> Table:
     t.add_column("paper (section 6)")
 
     def mm(v: float | None) -> str:
-        return "-" if v is None else f"{v * 1000:.1f} mm"
+        return length(v)
 
     def px(v: float | None) -> str:
         return "-" if v is None else f"{v:.1f} px"

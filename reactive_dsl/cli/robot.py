@@ -60,6 +60,8 @@ def robot_cmd(
 
     Frames and limits come from --tcp/--elbow/--camera and <stem>.robot.toml beside the file;
     exit 2 (with the reason) for a model lint and run would refuse.
+
+    Example: `rtask robot my_arm.xml --tcp attachment_site`.
     """
     try:
         choice = choose(file, tcp, elbow, camera)

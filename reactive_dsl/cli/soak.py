@@ -47,6 +47,8 @@ def soak_cmd(
 
     Exit 0 when no episode that reported success violated a hard limit, no command was
     non-finite and no episode hit an internal error; 1 otherwise.
+
+    Example: `rtask soak 1000 --seed 0 --out soak1`.
     """
     from reactive_dsl.errors import ReactiveDSLError
     from reactive_dsl.jsonio import dumps, write_json

@@ -46,6 +46,7 @@ from reactive_dsl.cli.common import (
     stderr,
     stdout,
 )
+from reactive_dsl.display import length
 from reactive_dsl.errors import ReactiveDSLError
 
 EXIT_INTERRUPTED = 130
@@ -98,7 +99,10 @@ def sweep_cmd(
         bool, typer.Option("--no-ray", help="Run every episode in this process (debugging).")
     ] = False,
 ) -> None:
-    """Run a program over a grid of conditions and seeds; aggregate success and margins."""
+    """Run a program over a grid of conditions and seeds; aggregate success and margins.
+
+    Example: `rtask sweep example:case_study --grid push_N=10:80:8 --seeds 20 --out sweep1`.
+    """
     from reactive_dsl.runtime.episode import run_config_fields
     from reactive_dsl.runtime.sweep import SweepSpec, parse_axis, placeholders
 
@@ -307,7 +311,7 @@ def _table(sweep: dict) -> Table:
             str(p["robust"]).lower(),
             str(p["episodes"]),
             shown,
-            "-" if wm is None else f"{wm * 1000:.1f} mm",
+            length(wm),
             "-" if vm is None else f"{vm:.1f} px",
             str(p["errors"]),
         )

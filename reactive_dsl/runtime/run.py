@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from reactive_dsl import __version__
 from reactive_dsl.compile import CompileOptions
 from reactive_dsl.jsonio import write_json
 from reactive_dsl.runtime.interpreter import Interpreter, Measurements
@@ -367,6 +368,7 @@ def summarise(
                     column=getattr(span, "column", None),
                     cycles=cycles,
                     max_slack=float(per_cycle.max()),
+                    frames=list(fam.frames()) if hasattr(fam, "frames") else [],
                 )
             )
     wall_names = {w.name for w in tc.walls}
@@ -394,6 +396,7 @@ def summarise(
         torque_saturated_cycles=torque_sat,
         max_push_N=float(sim.max_push_N),
         message=message,
+        rtask_version=__version__,
         program=program.source.strip(),
         scenario=cfg.scenario,
         backend=cfg.backend,

@@ -36,6 +36,9 @@ class RelaxedRows(BaseModel):
     column: int | None
     cycles: int
     max_slack: float
+    #: The robot frames the relaxed rows bind (``tcp`` for task bounds, the camera for
+    #: ``keep_visible``, the wall's frame).
+    frames: list[str] = []
 
 
 class RobotFrame(BaseModel):
@@ -79,7 +82,12 @@ class Summary(BaseModel):
     max_push_N: float  # noqa: N815 (the contract's key)
     # extensions
     message: str = ""
+    #: The rtask version that wrote this summary.
+    rtask_version: str = ""
+    #: The program text (comments and surrounding blank lines removed as written).
     program: str = ""
+    #: The file the program was read from (``rtask run``), "" when given as text.
+    program_file: str = ""
     scenario: str = ""
     backend: str = ""
     perception: str = ""
@@ -107,3 +115,48 @@ class Summary(BaseModel):
     #: The robot that ran (file, joints, frames, which quantities are defaults); None when a
     #: caller gave its own model without one.
     robot: RobotEntry | None = None
+
+
+#: The JSON Schema of ``summary.json``, generated from :class:`Summary` and shipped beside this
+#: module. Regenerate it after changing the model (a test compares the two):
+#: ``python -m reactive_dsl.runtime.summary > reactive_dsl/runtime/summary.schema.json``
+SCHEMA_FILE = "summary.schema.json"
+
+
+def _number_or_null(node: Any) -> Any:
+    """Every ``"type": "number"`` of ``node`` also admits null: the writer stores a non-finite
+    number as null (strict JSON has no NaN or Infinity)."""
+    if isinstance(node, dict):
+        out = {k: _number_or_null(v) for k, v in node.items()}
+        if out.get("type") == "number":
+            out["type"] = ["number", "null"]
+        return out
+    if isinstance(node, list):
+        return [_number_or_null(v) for v in node]
+    return node
+
+
+def summary_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of ``summary.json``, from the pydantic model (a float
+    may be null: a non-finite number is written as null)."""
+    schema = _number_or_null(Summary.model_json_schema(mode="serialization"))
+    schema["description"] = (
+        "summary.json, written by `rtask run --out DIR` (docs/outputs.md). Generated from "
+        "reactive_dsl.runtime.summary.Summary; do not edit by hand. A number is null where "
+        "its value was not finite (strict JSON)."
+    )
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}
+
+
+def shipped_schema_path():
+    """Where the package ships the schema (``reactive_dsl/runtime/summary.schema.json``)."""
+    from pathlib import Path
+
+    return Path(__file__).with_name(SCHEMA_FILE)
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+
+    sys.stdout.write(json.dumps(summary_schema(), indent=2, ensure_ascii=False) + "\n")
