@@ -65,6 +65,8 @@ def calibrate_cmd(
     Writes ``<stem>.calib.toml`` beside the robot file (``bundled.calib.toml`` in the current
     folder for the bundled robot); ``rtask run`` then uses its friction model, and its boxes
     for a ``robust`` written without numbers.
+
+    Example: `rtask calibrate --episodes 6 --seed 0` (writes bundled.calib.toml here).
     """
     from dataclasses import replace
 
