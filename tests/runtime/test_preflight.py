@@ -202,11 +202,14 @@ def test_interrupt_writes_the_summary_of_what_ran_and_exits_130(
     assert (out / "trace.npz").exists() and not (out / "plots").exists()
 
 
+@pytest.mark.slow  # a real process and signal: ~2 min under load (the in-process test above is fast)
 def test_sigint_to_a_real_run(tmp_path: Path) -> None:
     out = tmp_path / "out"
+    program = tmp_path / "long.task"
+    program.write_text("track [0.4, 0.35, 0.3] timeout 100 s\n")  # runs its 100 s, no outcome
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "reactive_dsl.cli", "run", REACH, "--perception", "truth",
+        [sys.executable, "-m", "reactive_dsl.cli", "run", str(program), "--perception", "truth",
          "--no-video", "--duration", "120", "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=tmp_path,
     )  # fmt: skip
