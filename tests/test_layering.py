@@ -15,8 +15,8 @@ import pytest
 import reactive_dsl
 
 BASE = {
-    "reactive_dsl", "reactive_dsl.errors", "reactive_dsl.jsonio", "reactive_dsl.resources",
-    "reactive_dsl.tomlio",
+    "reactive_dsl", "reactive_dsl.display", "reactive_dsl.errors", "reactive_dsl.jsonio",
+    "reactive_dsl.resources", "reactive_dsl.tomlio",
 }  # fmt: skip
 ALLOWED: dict[str, set[str]] = {
     "language": BASE,

@@ -321,8 +321,13 @@ def write_report_files(
     shown = out if shown is None else shown
     stdout.print(Text(f"wrote {len(files.plots)} figures to {shown / 'plots'}"))
     if files.video is not None:
-        video_path = shown / Path(files.video.path).relative_to(out)
-        stdout.print(Text(f"wrote {video_path} ({files.video.frames} frames)"))
+        v = files.video
+        video_path = shown / Path(v.path).relative_to(out)
+        stdout.print(Text(f"wrote {video_path} ({v.frames} frames, {v.codec})"))
+        if v.codec != "h264":
+            from reactive_dsl.report.video import MP4V_NOTE
+
+            stderr.print(Text(f"video: {MP4V_NOTE}", style="yellow"))
     elif files.video_error is not None:
         stderr.print(Text(f"video: not rendered: {files.video_error}", style="yellow"))
 

@@ -23,7 +23,10 @@ def export_cmd(
         Path | None, typer.Option("--rerun", help="Write a Rerun recording (FILE.rrd).")
     ] = None,
 ) -> None:
-    """Export a recorded run (its trace.npz and summary.json), e.g. as a Rerun recording."""
+    """Export a recorded run (its trace.npz and summary.json), e.g. as a Rerun recording.
+
+    Example: `rtask run my.task --out runs/a`, then `rtask export runs/a --rerun a.rrd`.
+    """
     from reactive_dsl.errors import ReactiveDSLError
     from reactive_dsl.runtime.trace import load_trace
 

@@ -33,6 +33,7 @@ from reactive_dsl.cli.preflight import (
     scenario_or_exit,
     write_files,
 )
+from reactive_dsl.display import length
 from reactive_dsl.errors import ReactiveDSLError
 
 #: The paper's case study (programs/case_study.task), built in so `rtask reproduce` runs from
@@ -45,7 +46,7 @@ CASE_STUDY_PROGRAM = (
 def reproduce_cmd(
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Write both runs here (robust/ and nominal/)."),
+        typer.Option("--out", "-o", help="Write both runs here (robust/ and non_robust/)."),
     ] = None,
     file: Annotated[
         str | None, typer.Option("--program", help="Another program (default: the case study).")
@@ -68,6 +69,10 @@ def reproduce_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    calibration: Annotated[
+        Path | None,
+        typer.Option("--calibration", help="A `rtask calibrate` file: its boxes for `robust`."),
+    ] = None,
     workers: Annotated[
         int | None,
         typer.Option("--workers", help="Ray workers for --episodes (default: every core)."),
@@ -90,6 +95,8 @@ def reproduce_cmd(
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 
     Exit 0 when the robust run keeps the target in the image and the walls hold, 1 otherwise.
+
+    Example: `rtask reproduce --out repro` (writes repro/robust/ and repro/non_robust/).
     """
     from reactive_dsl.language import check
     from reactive_dsl.runtime.run import RunConfig, run_program
@@ -121,7 +128,7 @@ def reproduce_cmd(
     if episodes is not None:
         cfg = RunConfig(
             perception=perception.value, duration=duration, errors=errors,
-            error_scale=error_scale,
+            error_scale=error_scale, calibration=None if calibration is None else str(calibration),
         )  # fmt: skip
         try:
             code = _episodes(
@@ -140,12 +147,14 @@ def reproduce_cmd(
         raise typer.Exit(code)
     runs = {}
     try:
-        for label, robust in (("robust", True), ("nominal", False)):
+        for label, robust in (("robust", True), ("non_robust", False)):
             cfg = RunConfig(
                 scenario=scenario, robust=robust, seed=seed, duration=duration,
                 perception=perception.value, errors=errors, error_scale=error_scale,
+                calibration=None if calibration is None else str(calibration),
             )  # fmt: skip
-            with stderr.status(f"running {src.name} ({label}, scenario {scenario})..."):
+            what = "robust" if robust else "not robust"
+            with stderr.status(f"running {src.name} ({what}, scenario {scenario})..."):
                 result = run_program(program, cfg)
             runs[label] = result
             if staged is not None:
@@ -170,7 +179,7 @@ def reproduce_cmd(
     if any(r.summary.interrupted for r in runs.values()):
         stderr.print(Text("interrupted: the summaries cover what ran", style="yellow"))
         raise typer.Exit(EXIT_INTERRUPTED)
-    stdout.print(comparison_table(runs["robust"].summary, runs["nominal"].summary, scenario))
+    stdout.print(comparison_table(runs["robust"].summary, runs["non_robust"].summary, scenario))
     r = runs["robust"].summary
     held = r.frames_target_outside == 0 and (
         r.wall_min_margin_m is None or r.wall_min_margin_m >= -0.001
@@ -194,7 +203,8 @@ def _episodes(
             def progress(done: int, total: int) -> None:
                 st.update(f"running {src_name}: {done}/{total} episodes, robust and not...")
 
-            options = {"errors": cfg.errors, "error_scale": cfg.error_scale}
+            options = {"errors": cfg.errors, "error_scale": cfg.error_scale,
+                       "calibration": cfg.calibration}  # fmt: skip
             runs = run_episodes(program.source, src_name, draws, cfg.perception, cfg.duration,
                                 options, workers=workers, progress=progress)  # fmt: skip
     except ReactiveDSLError as e:
@@ -211,6 +221,8 @@ def _episodes(
         "seed": seed,
         "perception": cfg.perception,
         "errors": {"source": cfg.errors or "none", "scale": cfg.error_scale, **magnitudes},
+        "calibration": cfg.calibration,
+        "robust_boxes": robust_boxes(program, cfg),
         "robust": aggregate(runs["robust"]),
         "non_robust": aggregate(runs["non_robust"]),
     }
@@ -231,6 +243,20 @@ def _episodes(
     return EXIT_OK if r["runs_target_outside"] == 0 and r["runs_wall_crossed"] == 0 else EXIT_FAILED
 
 
+def robust_boxes(program, cfg) -> dict:
+    """The error boxes the robust controller was compiled with (section 5), for the record."""
+    from dataclasses import asdict
+
+    from reactive_dsl.compile import compile_program
+    from reactive_dsl.robot import Robot
+    from reactive_dsl.runtime.run import compile_options
+
+    opts = compile_options(cfg)
+    record = {**asdict(opts), "robust": True, "jit": "off"}
+    tc = compile_program(program, Robot.bundled(), type(opts)(**record))
+    return asdict(tc.errors)
+
+
 def stats_table(stats: dict) -> Table:
     """The ``--episodes`` statistic, robust against not."""
     e = stats["errors"]
@@ -248,7 +274,7 @@ def stats_table(stats: dict) -> Table:
         return f"{s['success_rate'] * 100:.1f} % [{lo * 100:.1f}, {hi * 100:.1f}]"
 
     def mm(v: float | None) -> str:
-        return "-" if v is None else f"{v * 1000:.2f} mm"
+        return length(v, digits=2)
 
     rows = [("success (Wilson 95 %)", rate(r), rate(n))]
     for key, label in (("runs_target_outside", "runs with the target outside"),
@@ -274,7 +300,7 @@ def comparison_table(robust, nominal, scenario: str) -> Table:
     t.add_column("paper (section 6)")
 
     def mm(v: float | None) -> str:
-        return "-" if v is None else f"{v * 1000:.1f} mm"
+        return length(v)
 
     def px(v: float | None) -> str:
         return "-" if v is None else f"{v:.1f} px"

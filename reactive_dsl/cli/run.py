@@ -7,6 +7,8 @@ user's own loop would (see ``examples/embed_loop.py``).
 from __future__ import annotations
 
 import os
+import re
+from datetime import datetime
 from pathlib import Path
 from typing import Annotated
 
@@ -45,11 +47,24 @@ from reactive_dsl.cli.preflight import (
     scenario_or_exit,
     write_run,
 )
+from reactive_dsl.display import constraint_name, length
 from reactive_dsl.errors import ReactiveDSLError
 
 
 def _fmt_stats(s) -> str:
     return f"mean {s.mean:.0f} / p50 {s.p50:.0f} / p99 {s.p99:.0f} / max {s.max:.0f}"
+
+
+def default_out(program_name: str, now: datetime | None = None) -> Path:
+    """``runs/<timestamp>-<program>/`` in the current directory, new (a suffix if taken)."""
+    stamp = (now or datetime.now()).strftime("%Y%m%d-%H%M%S")
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", program_name).strip("._") or "program"
+    base = Path("runs") / f"{stamp}-{stem}"
+    out, k = base, 1
+    while out.exists():
+        k += 1
+        out = base.with_name(f"{base.name}-{k}")
+    return out
 
 
 def outcome_table(summary) -> Table:
@@ -58,13 +73,17 @@ def outcome_table(summary) -> Table:
     t.add_column("key", style="bold")
     t.add_column("value")
     style = "green" if summary.success else "red"
+    t.add_row("program", Text(summary.program_file or summary.program))
+    if summary.robot is not None:
+        t.add_row("robot", Text(f"{summary.robot.name} ({summary.robot.file})"))
+    t.add_row("scenario", Text(summary.scenario))
     t.add_row("outcome", Text(f"{summary.outcome} ({summary.message})", style=style))
     t.add_row("success", Text(str(summary.success).lower(), style=style))
     t.add_row("robust", str(summary.robust).lower())
     t.add_row("cycles / sim time", f"{summary.cycles} / {summary.sim_time_s:.2f} s")
-    t.add_row("final position error", f"{summary.final_position_error_m * 1000:.1f} mm")
+    t.add_row("final position error", length(summary.final_position_error_m))
     wm = summary.wall_min_margin_m
-    t.add_row("wall min margin", "-" if wm is None else f"{wm * 1000:.1f} mm")
+    t.add_row("wall min margin", length(wm))
     vm = summary.visibility_min_margin_px
     t.add_row("visibility min margin", "-" if vm is None else f"{vm:.1f} px")
     t.add_row("frames target outside", str(summary.frames_target_outside))
@@ -99,7 +118,11 @@ def outcome_table(summary) -> Table:
     for r in summary.relaxed:
         where = f"{r.line}:{r.column}" if r.line is not None else "built-in"
         t.add_row(
-            "relaxed", f"`{r.name}` at {where}, {r.cycles} cycles, max slack {r.max_slack:.3g}"
+            "relaxed",
+            Text(  # Text: `[tcp]` is not rich markup
+                f"`{constraint_name(r.name, r.frames)}` at {where}, {r.cycles} cycles, "
+                f"max slack {r.max_slack:.3g}"
+            ),
         )
     return t
 
@@ -127,10 +150,18 @@ IgnoreLintOpt = Annotated[
 
 
 def run_cmd(
-    file: Annotated[str, typer.Argument(help="Program file; `-` reads standard input.")],
+    file: Annotated[
+        str,
+        typer.Argument(help="Program file, `example:NAME` (`rtask examples`) or `-` (stdin)."),
+    ],
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Write summary.json, trace.npz, plots/ and run.mp4 here."),
+        typer.Option(
+            "--out",
+            "-o",
+            help="Write summary.json, trace.npz, plots/ and run.mp4 here "
+            "(default: runs/<timestamp>-<program>/).",
+        ),
     ] = None,
     scenario: Annotated[
         str, typer.Option("--scenario", help="Built-in `nominal` or `push`, or a TOML file.")
@@ -171,11 +202,26 @@ def run_cmd(
     error_scale: Annotated[
         float, typer.Option("--error-scale", help="Every error magnitude times this.")
     ] = 1.0,
+    calibration: Annotated[
+        Path | None,
+        typer.Option(
+            "--calibration",
+            help="A `rtask calibrate` file (default: <stem>.calib.toml beside --robot, or "
+            "bundled.calib.toml here for the bundled robot, when it exists).",
+        ),
+    ] = None,
+    no_calibration: Annotated[
+        bool, typer.Option("--no-calibration", help="Ignore any calibration file.")
+    ] = False,
     force: ForceOpt = False,
     ignore_lint: IgnoreLintOpt = False,
 ) -> None:
     """Run a program in the simulator (exit 0 success, 1 the task failed, 2 bad input,
-    130 interrupted)."""
+    130 interrupted).
+
+    Example: `rtask run example:case_study --scenario push`, or
+    `rtask run my.task --perception truth --no-video --out runs/try1`.
+    """
     from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta
     from reactive_dsl.sim.errors import check_errors_option
 
@@ -202,13 +248,23 @@ def run_cmd(
     lint_blocks(src, program, choice, ignore_lint)
     check_duration(duration, program.instruction.timeout_s)
     scenario_or_exit(scenario)
+    from reactive_dsl.runtime.calibration import calibration_path, load_calibration
+
+    if calibration is None and not no_calibration:
+        found = calibration_path(None if choice.bundled else choice.path)
+        calibration = found if found.is_file() else None
     try:
         check_errors_option(errors, error_scale)
+        if calibration is not None and not no_calibration:
+            load_calibration(calibration, choice.robot.n)  # a bad file is bad input, up front
+            stderr.print(Text(f"using the calibration {calibration}"))
     except ReactiveDSLError as e:
         raise fail(str(e)) from None
     if rerun is not None:
         check_file_out(rerun, "--rerun")
-    staged = prepare_out(out, force) if out is not None else None
+    if out is None:
+        out = default_out(src.path.stem if src.path is not None else "stdin")
+    staged = prepare_out(out, force)
     if staged is not None:
         from reactive_dsl.sim import set_mujoco_log
 
@@ -224,6 +280,7 @@ def run_cmd(
         eye_camera=choice.frames["camera"] or "camera",
         errors=errors,
         error_scale=error_scale,
+        calibration=None if no_calibration or calibration is None else str(calibration),
         arm=None if choice.bundled else choice.arm,
     )
     if not choice.bundled:
@@ -267,9 +324,11 @@ def run_cmd(
             staged.discard()
         raise
     summary = result.summary
+    summary.program_file = "" if src.path is None else src.name
     stdout.print(outcome_table(summary))
     if staged is not None:
         write_run(program, cfg, result, staged, video=not no_video)
+    stdout.print(Text(f"outputs in {out}", style="bold"))
     if rerun is not None:
         trace = {name: result.trace[name] for name in result.trace.cols} | trace_meta(result)
         try:

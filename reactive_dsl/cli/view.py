@@ -26,7 +26,10 @@ def view_cmd(
         typer.Option("--overlays/--no-overlays", help="Draw walls, goal, paths and the push."),
     ] = True,
 ) -> None:
-    """Replay a recorded run (its trace.npz) in MuJoCo's viewer at any speed (needs a display)."""
+    """Replay a recorded run (its trace.npz) in MuJoCo's viewer at any speed (needs a display).
+
+    Example: `rtask run my.task --out runs/a`, then `rtask view runs/a --speed 0.5`.
+    """
     from reactive_dsl.errors import ReactiveDSLError
     from reactive_dsl.language import check
     from reactive_dsl.report.viewer import display_problem, replay

@@ -72,6 +72,7 @@ _ALL = (
     Code("L315", "unknown-frame", "error", "a wall binds a frame the robot does not have"),
     Code("L316", "target-not-sphere", "error", "the target object has no sphere geom"),
     Code("L317", "wall-above-grasp", "error", "a TCP wall between an object and its pre-grasp"),
+    Code("L318", "length-implausible", "error", "a bare length too large for metres (cm?)"),
 )
 
 #: Every code by identifier.

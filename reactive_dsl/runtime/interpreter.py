@@ -17,6 +17,7 @@ import numpy as np
 from reactive_dsl.compile import CompileOptions, TaskController, compile_program
 from reactive_dsl.compile.compiler import ANGULAR_ACCEL_RAD_S2, ANGULAR_SPEED_RAD_S
 from reactive_dsl.control.otg import TaskOTG
+from reactive_dsl.display import constraint_name, length
 from reactive_dsl.errors import TaskRuntimeError
 from reactive_dsl.language.defaults import APPROACH_HEIGHT_M
 from reactive_dsl.robot.plant import TCP
@@ -63,6 +64,9 @@ class Measurements:
         target_valid: an estimate exists.
         target_lost: the target has not been seen for longer than the grace period.
         gripper: gripper opening, m, if known.
+        target_source: what the estimates come from: ``"camera"`` (a detector on images) or
+            ``"truth"`` (the true projection, as in simulation tests); it words the outcome
+            when the target is lost (in truth mode no camera can fail to detect it).
     """
 
     tau: np.ndarray | None = None
@@ -71,6 +75,7 @@ class Measurements:
     target_valid: bool = False
     target_lost: bool = False
     gripper: float | None = None
+    target_source: str = "camera"
 
 
 @dataclass
@@ -332,7 +337,7 @@ class Interpreter:
         elapsed = t - self._t0
         lost = m is not None and m.target_lost and self._point_target is None
         if lost and st.phase not in BLIND_PHASES:
-            self._finish("lost_target", f"`{self.target_name}` was lost by the camera")
+            self._finish("lost_target", self._lost_message(m, seen=True))
             return
         arrived = err <= tc.tolerance and speed <= SETTLE_SPEED_M_S
         if st.phase == "track":
@@ -344,7 +349,7 @@ class Interpreter:
             return
         if arrived:
             if st.phase == "reach":
-                self._finish("reached", f"within {err * 1000:.1f} mm of the goal")
+                self._finish("reached", f"within {length(err)} of the goal")
                 return
             if st.phase == "pregrasp":
                 self._set_phase("approach", t)
@@ -363,7 +368,15 @@ class Interpreter:
         elif self._pushed():
             self._best_t = t  # a push holding the arm back is not a stall
         elif t - self._best_t > STALL_S and st.phase != "close" and not arrived:
-            self._finish("infeasible", f"stopped {err * 1000:.0f} mm short: {self._limiting()}")
+            self._finish("infeasible", f"stopped {length(err, 0)} short: {self._limiting()}")
+
+    def _lost_message(self, m: Measurements, seen: bool) -> str:
+        name = f"`{self.target_name}`"
+        if m.target_source == "truth":
+            # the true projection left the image (or never entered it): a motion's result
+            where = "left the image" if seen else "was never inside the image"
+            return f"{name} {where} (truth perception: its true projection, for the grace period)"
+        return f"{name} was lost by the camera" if seen else f"{name} was never seen by the camera"
 
     def _pushed(self) -> bool:
         f = self.push_force
@@ -388,12 +401,13 @@ class Interpreter:
         res = self.last_result
         if res is not None:
             for rb in res.relaxed:
-                names.append(f"`{rb.name}` relaxed")
+                frames = rb.tag.frames() if hasattr(rb.tag, "frames") else ()
+                names.append(f"`{constraint_name(rb.name, frames)}` relaxed")
         for w in self.tc.walls:
             pos = r.pos[r.frame_index(w.body)]
             margin = w.sign * (pos["xyz".index(w.axis)] - w.value)
             if margin < 0.01:
-                names.append(f"`{w.name}` ({margin * 1000:.0f} mm)")
+                names.append(f"`{w.name}` ({length(margin)})")
         return ", ".join(names) if names else "no limit active; the goal may be out of reach"
 
     # ------------------------------------------------------------------ the cycle
@@ -489,7 +503,7 @@ class Interpreter:
                 goal[:3] = self.goal_position
         elif not st.done and measurements is not None and measurements.target_lost:
             # never seen within the grace period: say so rather than invent a position
-            self._finish("lost_target", f"`{self.target_name}` was never seen by the camera")
+            self._finish("lost_target", self._lost_message(measurements, seen=False))
         if st.done:
             # stop where the outcome was decided: the planner brakes to standstill there
             if not self._stop_set:

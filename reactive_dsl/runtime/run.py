@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from reactive_dsl import __version__
 from reactive_dsl.compile import CompileOptions
 from reactive_dsl.jsonio import write_json
 from reactive_dsl.runtime.interpreter import Interpreter, Measurements
@@ -52,6 +53,9 @@ class RunConfig:
     errors: str | None = None
     #: Every error magnitude times this (1 = as given).
     error_scale: float = 1.0
+    #: A ``.calib.toml`` of ``rtask calibrate``: its friction model replaces the robot's (in
+    #: :func:`run_program`) and its boxes serve a ``robust`` written without numbers.
+    calibration: str | None = None
     #: What ``robot.plant.describe`` made of a user's robot file (its plant is simulated);
     #: None for the bundled scene (or ``scene``).
     arm: Any = None
@@ -102,6 +106,12 @@ def run_program(
 
     cfg = config or RunConfig()
     robot = robot or Robot.bundled()
+    if cfg.calibration is not None:
+        from reactive_dsl.runtime.calibration import apply_friction, load_calibration
+
+        cal = load_calibration(Path(cfg.calibration), robot.n)
+        if cal.friction is not None:
+            apply_friction(robot, cal.friction)
     if sim is None:
         sim = make_sim(cfg, load_scenario(cfg.scenario))
     interp = Interpreter(program, robot, compile_options(cfg))
@@ -109,8 +119,17 @@ def run_program(
 
 
 def compile_options(cfg: RunConfig) -> CompileOptions:
-    """The compile options a run's config implies."""
-    return CompileOptions(backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage)
+    """The compile options a run's config implies (with a calibration's robust boxes)."""
+    calibrated = None
+    if cfg.calibration is not None:
+        from reactive_dsl.runtime.calibration import load_calibration
+
+        boxes = load_calibration(Path(cfg.calibration), 0, check_friction=False).boxes
+        calibrated = tuple(sorted(boxes.items())) or None
+    return CompileOptions(
+        backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage,
+        calibrated=calibrated,
+    )  # fmt: skip
 
 
 def make_sim(cfg: RunConfig, scenario: Any) -> Any:
@@ -349,6 +368,7 @@ def summarise(
                     column=getattr(span, "column", None),
                     cycles=cycles,
                     max_slack=float(per_cycle.max()),
+                    frames=list(fam.frames()) if hasattr(fam, "frames") else [],
                 )
             )
     wall_names = {w.name for w in tc.walls}
@@ -376,6 +396,7 @@ def summarise(
         torque_saturated_cycles=torque_sat,
         max_push_N=float(sim.max_push_N),
         message=message,
+        rtask_version=__version__,
         program=program.source.strip(),
         scenario=cfg.scenario,
         backend=cfg.backend,
