@@ -202,7 +202,7 @@ def test_interrupt_writes_the_summary_of_what_ran_and_exits_130(
     assert (out / "trace.npz").exists() and not (out / "plots").exists()
 
 
-@pytest.mark.slow  # a real process and signal: ~2 min under load (the in-process test above is fast)
+@pytest.mark.slow  # a real process and signal: ~2 min under load (the in-process one is fast)
 def test_sigint_to_a_real_run(tmp_path: Path) -> None:
     out = tmp_path / "out"
     program = tmp_path / "long.task"
