@@ -250,6 +250,33 @@ def check_source(src: Source) -> tuple[Program | None, list[Diagnostic]]:
     return check(src.text, src.name)
 
 
+#: Options the commands that run episodes share (run, reproduce, sweep, soak, calibrate).
+ErrorsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--errors",
+        help="The world's errors: `none`, `within`, `beyond` or a TOML file "
+        "(default: the scenario's [errors], none in the built-ins).",
+    ),
+]
+ErrorScaleOpt = Annotated[
+    float, typer.Option("--error-scale", help="Every error magnitude times this.")
+]
+SeedOpt = Annotated[
+    int, typer.Option("--seed", min=0, help="Seed of the noise, the perception and the draws.")
+]
+WorkersOpt = Annotated[
+    int | None, typer.Option("--workers", help="Ray workers (default: every core).")
+]
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Replace a non-empty --out folder (an earlier run's).")
+]
+IgnoreLintOpt = Annotated[
+    bool,
+    typer.Option("--ignore-lint", help="Run even if lint finds errors (not unknown names)."),
+]
+
+
 RobotOpt = Annotated[
     Path | None,
     typer.Option(

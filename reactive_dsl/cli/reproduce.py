@@ -13,9 +13,15 @@ from reactive_dsl.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
     EXIT_OK,
+    ErrorScaleOpt,
+    ErrorsOpt,
+    ForceOpt,
+    IgnoreLintOpt,
     OutputFormat,
     Perception,
+    SeedOpt,
     Source,
+    WorkersOpt,
     check_source,
     fail,
     print_diagnostics,
@@ -58,25 +64,15 @@ def reproduce_cmd(
     duration: Annotated[
         float | None, typer.Option("--duration", help="Simulated seconds per run.")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of noise and perception.")] = 0,
+    seed: SeedOpt = 0,
     no_video: Annotated[bool, typer.Option("--no-video", help="Do not render videos.")] = False,
-    errors: Annotated[
-        str | None,
-        typer.Option(
-            "--errors", help="The world's errors: `none`, `within`, `beyond` or a TOML file."
-        ),
-    ] = None,
-    error_scale: Annotated[
-        float, typer.Option("--error-scale", help="Every error magnitude times this.")
-    ] = 1.0,
+    errors: ErrorsOpt = None,
+    error_scale: ErrorScaleOpt = 1.0,
     calibration: Annotated[
         Path | None,
         typer.Option("--calibration", help="A `rtask calibrate` file: its boxes for `robust`."),
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option("--workers", help="Ray workers for --episodes (default: every core)."),
-    ] = None,
+    workers: WorkersOpt = None,
     episodes: Annotated[
         int | None,
         typer.Option(
@@ -85,12 +81,8 @@ def reproduce_cmd(
             "the same draws robust and not) and write OUT/stats.json and OUT/stats.png.",
         ),
     ] = None,
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace a non-empty --out folder.")
-    ] = False,
-    ignore_lint: Annotated[
-        bool, typer.Option("--ignore-lint", help="Run a --program even if lint finds errors.")
-    ] = False,
+    force: ForceOpt = False,
+    ignore_lint: IgnoreLintOpt = False,
 ) -> None:
     """The paper's case study twice, robust and not, under a push: a side-by-side table.
 

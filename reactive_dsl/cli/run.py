@@ -24,9 +24,14 @@ from reactive_dsl.cli.common import (
     RERUN_MISSING,
     CameraOpt,
     ElbowOpt,
+    ErrorScaleOpt,
+    ErrorsOpt,
+    ForceOpt,
+    IgnoreLintOpt,
     OutputFormat,
     Perception,
     RobotOpt,
+    SeedOpt,
     TcpOpt,
     check_source,
     fail,
@@ -140,15 +145,6 @@ def print_robot_header(arm) -> None:
                           f"{arm.path.stem}.robot.toml)", style="yellow"))  # fmt: skip
 
 
-ForceOpt = Annotated[
-    bool, typer.Option("--force", help="Replace a non-empty --out folder (an earlier run's).")
-]
-IgnoreLintOpt = Annotated[
-    bool,
-    typer.Option("--ignore-lint", help="Run even if lint finds errors (not unknown names)."),
-]
-
-
 def run_cmd(
     file: Annotated[
         str,
@@ -173,7 +169,7 @@ def run_cmd(
         Perception,
         typer.Option("--perception", help="`camera` (rendered + OpenCV) or `truth` (+ noise)."),
     ] = Perception.camera,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of noise and perception.")] = 0,
+    seed: SeedOpt = 0,
     duration: Annotated[
         float | None, typer.Option("--duration", help="Simulated seconds (default: timeout + 2).")
     ] = None,
@@ -191,17 +187,8 @@ def run_cmd(
         bool,
         typer.Option("--viewer", help="Show the run live in MuJoCo's viewer (needs a display)."),
     ] = False,
-    errors: Annotated[
-        str | None,
-        typer.Option(
-            "--errors",
-            help="The world's errors: `none`, `within`, `beyond` or a TOML file "
-            "(default: the scenario's [errors], none in the built-ins).",
-        ),
-    ] = None,
-    error_scale: Annotated[
-        float, typer.Option("--error-scale", help="Every error magnitude times this.")
-    ] = 1.0,
+    errors: ErrorsOpt = None,
+    error_scale: ErrorScaleOpt = 1.0,
     calibration: Annotated[
         Path | None,
         typer.Option(

@@ -10,7 +10,18 @@ import typer
 from rich.table import Table
 from rich.text import Text
 
-from reactive_dsl.cli.common import EXIT_FAILED, EXIT_OK, Perception, fail, stderr, stdout
+from reactive_dsl.cli.common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    ErrorsOpt,
+    ForceOpt,
+    Perception,
+    SeedOpt,
+    WorkersOpt,
+    fail,
+    stderr,
+    stdout,
+)
 from reactive_dsl.cli.preflight import commit_or_exit, prepare_out
 
 
@@ -27,20 +38,16 @@ def lint_clean(text: str) -> bool:
 def soak_cmd(
     n: Annotated[int, typer.Argument(help="Number of episodes.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Write soak.json here.")],
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the episode draws.")] = 0,
-    workers: Annotated[
-        int | None, typer.Option("--workers", help="Ray workers (default: every core).")
-    ] = None,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = None,
     perception: Annotated[
         Perception, typer.Option("--perception", help="`truth` (fast) or `camera` (rendered).")
     ] = Perception.truth,
-    errors: Annotated[
-        str, typer.Option("--errors", help="The world's errors: `within`, `none`, `beyond`, FILE.")
-    ] = "within",
+    errors: ErrorsOpt = "within",
     no_ray: Annotated[
         bool, typer.Option("--no-ray", help="Run the episodes here, one after the other.")
     ] = False,
-    force: Annotated[bool, typer.Option("--force", help="Replace a non-empty --out.")] = False,
+    force: ForceOpt = False,
 ) -> None:
     """Run N random lint-clean episodes (every action, random starts, walls, pushes up to
     80 N on any link, the world's errors) and write OUT/soak.json.

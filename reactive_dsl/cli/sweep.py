@@ -34,10 +34,12 @@ from reactive_dsl.cli.common import (
     EXIT_OK,
     CameraOpt,
     ElbowOpt,
+    ErrorsOpt,
     OutputFormat,
     Perception,
     RobotOpt,
     TcpOpt,
+    WorkersOpt,
     check_source,
     choose,
     fail,
@@ -72,9 +74,7 @@ def sweep_cmd(
     both: Annotated[
         bool, typer.Option("--both", help="Every grid point robust and not robust.")
     ] = False,
-    errors: Annotated[
-        str | None, typer.Option("--errors", help="World errors: none, within, beyond, FILE.")
-    ] = None,
+    errors: ErrorsOpt = None,
     scenario: Annotated[
         str, typer.Option("--scenario", help="Base scenario; push axes edit its first push.")
     ] = "push",
@@ -92,9 +92,7 @@ def sweep_cmd(
         str | None,
         typer.Option("--address", help="Join a Ray cluster: `auto` or HOST:PORT (default: local)."),
     ] = None,
-    workers: Annotated[
-        int | None, typer.Option("--workers", help="Worker processes (default: every CPU).")
-    ] = None,
+    workers: WorkersOpt = None,
     no_ray: Annotated[
         bool, typer.Option("--no-ray", help="Run every episode in this process (debugging).")
     ] = False,
