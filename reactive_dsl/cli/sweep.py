@@ -271,8 +271,8 @@ class _RayUnavailableError(Exception):
 
 
 def _write_summary(spec, episodes, table, out: Path, finished: list, wall: float) -> dict:
+    from reactive_dsl.jsonio import dumps
     from reactive_dsl.report.sweep import write_sweep_figures
-    from reactive_dsl.runtime.episode import strict_json
     from reactive_dsl.runtime.sweep import aggregate, read_episodes
 
     data = read_episodes(table.path)
@@ -288,7 +288,7 @@ def _write_summary(spec, episodes, table, out: Path, finished: list, wall: float
         "workers": len({r.worker for r in finished}),
     }
     out.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(strict_json(sweep), indent=2, allow_nan=False)
+    text = dumps(sweep, indent=2)
     (out / "sweep.json").write_text(text + "\n")
     write_sweep_figures(sweep, out)
     return sweep

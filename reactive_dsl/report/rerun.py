@@ -25,7 +25,6 @@ Requires ``rerun-sdk`` (``pip install 'reactive-dsl[rerun]'``); written for reru
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -35,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from reactive_dsl.errors import RenderError
+from reactive_dsl.jsonio import dumps
 from reactive_dsl.report.inputs import STATUS_NAMES, walls_of
 from reactive_dsl.runtime.trace import PHASES, TIMINGS
 
@@ -530,7 +530,7 @@ def _timings(log: _Log, trace: Mapping[str, np.ndarray]) -> None:
 
 
 def _text(rr: Any, log: _Log, summary: Mapping[str, Any]) -> None:
-    body = json.dumps(dict(summary), indent=2, default=str)
+    body = dumps(dict(summary), indent=2, default=str)
     log.static(
         "summary", rr.TextDocument(f"```json\n{body}\n```", media_type=rr.MediaType.MARKDOWN)
     )

@@ -38,6 +38,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from reactive_dsl.errors import ReactiveDSLError
+from reactive_dsl.jsonio import strict
 from reactive_dsl.runtime.run import RunConfig
 
 #: RunConfig fields an EpisodeConfig sets itself (not through ``options``).
@@ -181,17 +182,6 @@ class EpisodeResult(BaseModel):
         return self.error is None
 
 
-def strict_json(value: Any) -> Any:
-    """``value`` with every non-finite float replaced by None (strict JSON)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: strict_json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [strict_json(v) for v in value]
-    return value
-
-
 def _worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
@@ -329,7 +319,7 @@ class EpisodeRunner:
         return EpisodeResult(
             key=key,
             config=config,
-            summary=strict_json(result.summary.model_dump()),
+            summary=strict(result.summary.model_dump()),
             setup_s=t1 - t0,
             run_s=t2 - t1,
             worker=_worker_name(),
