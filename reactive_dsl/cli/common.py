@@ -377,3 +377,30 @@ def write_rerun_file(trace, summary: dict, path: Path) -> None:
     stdout.print(Text(f"wrote {info.path} ({info.cycles} cycles, {info.images} images, Rerun)"))
     if info.images_error is not None:
         stderr.print(Text(f"rerun: no camera images: {info.images_error}", style="yellow"))
+
+
+def read_recorded_run(run_dir: Path) -> tuple[dict, dict]:
+    """The trace and the summary (``{}`` when absent) of a folder ``rtask run --out`` wrote.
+
+    Raises:
+        typer.Exit: exit 2 when there is no readable ``trace.npz`` or the summary is not JSON.
+    """
+    import json
+
+    from reactive_dsl.runtime.trace import load_trace
+
+    trace_file = run_dir / "trace.npz"
+    if not trace_file.is_file():
+        raise fail(f"{run_dir}: no trace.npz (a folder written by `rtask run --out`)")
+    try:
+        trace = load_trace(trace_file)
+    except (OSError, ValueError) as e:
+        raise fail(f"{trace_file}: not a readable trace: {e}") from None
+    summary_file = run_dir / "summary.json"
+    if not summary_file.is_file():
+        return trace, {}
+    try:
+        summary = json.loads(summary_file.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise fail(f"{summary_file}: not readable JSON: {e}") from None
+    return trace, summary if isinstance(summary, dict) else {}

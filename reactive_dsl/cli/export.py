@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -12,6 +11,7 @@ from reactive_dsl.cli.common import (
     EXIT_OK,
     RERUN_MISSING,
     fail,
+    read_recorded_run,
     rerun_available,
     write_rerun_file,
 )
@@ -28,26 +28,12 @@ def export_cmd(
     Example: `rtask run my.task --out runs/a`, then `rtask export runs/a --rerun a.rrd`.
     """
     from reactive_dsl.errors import ReactiveDSLError
-    from reactive_dsl.runtime.trace import load_trace
 
     if rerun is None:
         raise fail("nothing to export: give --rerun FILE.rrd")
     if not rerun_available():
         raise fail(RERUN_MISSING)
-    trace_file = run_dir / "trace.npz"
-    if not trace_file.is_file():
-        raise fail(f"{run_dir}: no trace.npz (a folder written by `rtask run --out`)")
-    try:
-        trace = load_trace(trace_file)
-    except (OSError, ValueError) as e:
-        raise fail(f"{trace_file}: not a readable trace: {e}") from None
-    summary = {}
-    summary_file = run_dir / "summary.json"
-    if summary_file.is_file():
-        try:
-            summary = json.loads(summary_file.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as e:
-            raise fail(f"{summary_file}: not readable JSON: {e}") from None
+    trace, summary = read_recorded_run(run_dir)
     try:
         write_rerun_file(trace, summary, rerun)
     except ReactiveDSLError as e:

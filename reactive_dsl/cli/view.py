@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.text import Text
 
-from reactive_dsl.cli.common import EXIT_OK, fail, stdout
+from reactive_dsl.cli.common import EXIT_OK, fail, read_recorded_run, stdout
 
 
 def view_cmd(
@@ -33,27 +32,14 @@ def view_cmd(
     from reactive_dsl.errors import ReactiveDSLError
     from reactive_dsl.language import check
     from reactive_dsl.report.viewer import display_problem, replay
-    from reactive_dsl.runtime.trace import load_trace
 
     if not speed > 0 or speed == float("inf"):
         raise fail("--speed must be a positive number")
     problem = display_problem()
     if problem is not None:
         raise fail(problem)
-    trace_file = run_dir / "trace.npz"
-    if not trace_file.is_file():
-        raise fail(f"{run_dir}: no trace.npz (a folder written by `rtask run --out`)")
-    try:
-        trace = load_trace(trace_file)
-    except (OSError, ValueError) as e:
-        raise fail(f"{trace_file}: not a readable trace: {e}") from None
-    source = ""
-    summary_file = run_dir / "summary.json"
-    if summary_file.is_file():
-        try:
-            source = str(json.loads(summary_file.read_text(encoding="utf-8")).get("program", ""))
-        except (OSError, ValueError) as e:
-            raise fail(f"{summary_file}: not readable JSON: {e}") from None
+    trace, summary = read_recorded_run(run_dir)
+    source = str(summary.get("program", ""))
     program = check(source)[0] if source else None
     scene = str(trace["scene"].item()) if "scene" in trace else ""
     try:
