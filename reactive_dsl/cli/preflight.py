@@ -177,6 +177,16 @@ def scenario_or_exit(scenario: str):
         raise fail(str(e)) from None
 
 
+def errors_or_exit(errors: str | None, scale: float = 1.0) -> None:
+    """``--errors`` and ``--error-scale`` validated before the run (exit 2 with the reason)."""
+    from reactive_dsl.sim.errors import check_errors_option
+
+    try:
+        check_errors_option(errors, scale)
+    except ReactiveDSLError as e:
+        raise fail(str(e)) from None
+
+
 def write_files(program, cfg, result, folder: Path, video: bool, shown: Path) -> None:
     """Every file of one run into ``folder``; ``summary.json`` last says ``complete: true``.
 

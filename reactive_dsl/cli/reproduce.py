@@ -33,6 +33,7 @@ from reactive_dsl.cli.preflight import (
     EXIT_INTERRUPTED,
     check_duration,
     commit_or_exit,
+    errors_or_exit,
     lint_blocks,
     prepare_out,
     robot_or_exit,
@@ -92,7 +93,6 @@ def reproduce_cmd(
     """
     from reactive_dsl.language import check
     from reactive_dsl.runtime.run import RunConfig, run_program
-    from reactive_dsl.sim.errors import check_errors_option
 
     if file is None:
         src = Source("case_study.task", CASE_STUDY_PROGRAM)
@@ -107,10 +107,7 @@ def reproduce_cmd(
     lint_blocks(src, program, choice, ignore_lint)
     check_duration(duration, program.instruction.timeout_s)
     scenario_or_exit(scenario)
-    try:
-        check_errors_option(errors, error_scale)
-    except ReactiveDSLError as e:
-        raise fail(str(e)) from None
+    errors_or_exit(errors, error_scale)
     if episodes is not None:
         if episodes < 1:
             raise fail("--episodes must be at least 1")

@@ -46,6 +46,7 @@ from reactive_dsl.cli.preflight import (
     EXIT_INTERRUPTED,
     check_duration,
     check_file_out,
+    errors_or_exit,
     lint_blocks,
     prepare_out,
     robot_or_exit,
@@ -210,7 +211,6 @@ def run_cmd(
     `rtask run my.task --perception truth --no-video --out runs/try1`.
     """
     from reactive_dsl.runtime.run import RunConfig, run_program, trace_meta
-    from reactive_dsl.sim.errors import check_errors_option
 
     if rerun is not None and not rerun_available():
         raise fail(RERUN_MISSING)
@@ -240,8 +240,8 @@ def run_cmd(
     if calibration is None and not no_calibration:
         found = calibration_path(None if choice.bundled else choice.path)
         calibration = found if found.is_file() else None
+    errors_or_exit(errors, error_scale)
     try:
-        check_errors_option(errors, error_scale)
         if calibration is not None and not no_calibration:
             load_calibration(calibration, choice.robot.n)  # a bad file is bad input, up front
             stderr.print(Text(f"using the calibration {calibration}"))

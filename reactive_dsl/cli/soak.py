@@ -22,7 +22,7 @@ from reactive_dsl.cli.common import (
     stderr,
     stdout,
 )
-from reactive_dsl.cli.preflight import commit_or_exit, prepare_out
+from reactive_dsl.cli.preflight import commit_or_exit, errors_or_exit, prepare_out
 
 
 def lint_clean(text: str) -> bool:
@@ -57,20 +57,15 @@ def soak_cmd(
 
     Example: `rtask soak 1000 --seed 0 --out soak1`.
     """
-    from reactive_dsl.errors import ReactiveDSLError
     from reactive_dsl.jsonio import dumps, write_json
     from reactive_dsl.runtime.episode import run_many
     from reactive_dsl.runtime.soak import random_episodes, soak_metrics, soak_passed
-    from reactive_dsl.sim.errors import check_errors_option
 
     if n < 1:
         raise fail("N must be at least 1")
     if workers is not None and workers < 1:
         raise fail("--workers must be at least 1")
-    try:
-        check_errors_option(None if errors == "none" else errors, 1.0)
-    except ReactiveDSLError as e:
-        raise fail(str(e)) from None
+    errors_or_exit(None if errors == "none" else errors)
     staged = prepare_out(out, force)
     try:
         t0 = time.perf_counter()
