@@ -373,7 +373,7 @@ class TwoStageQP:
         regularization: float = 1e-6,
         feas_tol: float = 1e-6,
         keep_eps: float = 1e-8,
-        penalty: float = 1e4,
+        penalty: float = 1e2,
         slack_weight: float = 1.0,
         relaxed_backend: str | None = None,
         solver_options: dict[str, Any] | None = None,
@@ -562,8 +562,12 @@ class TwoStageQP:
         optimum violates a row only when the rows cannot all hold) when ρ exceeds the largest
         multiplier of the normalised rows; over the box that multiplier is bounded by the
         cost's gradient ``G = ‖g‖∞ + ‖H‖∞·‖u‖∞,box`` divided by the conditioning of the active
-        rows, so ``ρ = penalty·(1 + √n·G)`` with ``penalty = 1e4`` leaves four decades of
-        margin. σ = mean diagonal of H keeps the Hessian positive definite.
+        rows, so ``ρ = penalty·(1 + √n·G)`` with ``penalty = 1e2`` leaves two decades of
+        margin. (It was 1e4: with ρ near 1e8 and a unit Hessian qpOASES stopped with
+        "premature homotopy termination because QP is infeasible" on relaxed QPs that are
+        feasible by construction, and the run fell back to braking without its walls; 26 and
+        525 such cycles in two pushed episodes, none at 1e2.) σ = mean diagonal of H keeps
+        the Hessian positive definite.
         """
         n = self.n
         soft = self._soft_rows.tolist()

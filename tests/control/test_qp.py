@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+from pathlib import Path
 
 import casadi as ca
 import daqp
@@ -264,3 +265,41 @@ def test_priority_decides_which_conflicting_block_gives_way() -> None:
 
     assert solve(100.0, 1.0) == {"b"}
     assert solve(1.0, 100.0) == {"a"}
+
+
+@pytest.mark.parametrize("penalty", [1e2, 1.0])
+def test_relaxed_qp_of_a_pushed_arm_at_a_wall_is_solved_not_fallen_back(penalty: float) -> None:
+    """Stage-1 data of a recorded cycle (case study, 51 N push, the `within` errors): a joint
+    braking at its limit, the image point at the border, the TCP 2 mm from the wall. The rows
+    cannot all hold, so the relaxed QP must answer; with the old penalty (1e4, ρ ≈ 2.5e8)
+    qpOASES stopped with "premature homotopy termination" and the run braked blind to its
+    walls. The answer keeps the hard torque rows and the wall rows."""
+    d = np.load(Path(__file__).parents[1] / "data" / "relaxed_pushed_wall.npz")
+    n, m = d["H"].shape[0], d["A"].shape[0]
+    u = ca.SX.sym("u", n)
+    Hs, gs = ca.SX.sym("H", n, n), ca.SX.sym("g", n)
+    As, lbs, ubs = ca.SX.sym("A", m, n), ca.SX.sym("lb", m), ca.SX.sym("ub", m)
+    lbu, ubu = ca.SX.sym("lbu", n), ca.SX.sym("ubu", n)
+    p = ca.vertcat(ca.vec(Hs), gs, ca.vec(As), lbs, ubs, lbu, ubu)
+    layout = [("torque limits", 0, 7, True, 1.0), ("task velocity", 7, 13, False, 1.0),
+              ("task acceleration", 13, 19, False, 1.0), ("walls", 19, 21, False, 100.0),
+              ("keep_visible", 21, 23, False, 10.0)]  # fmt: skip
+    blocks = [
+        RowBlock(name, As[a:b, :], lbs[a:b], ubs[a:b], hard=hard, priority=prio, tag=name)
+        for name, a, b, hard, prio in layout
+    ]
+    spec = QPSpec(
+        u=u, p=p, H=Hs, g=gs, lbu=lbu, ubu=ubu, blocks=blocks, H2=ca.SX.eye(n),
+        g2=ca.SX.zeros(n), keep=ca.SX(0, n), u_fallback=ca.SX.zeros(n),
+    )  # fmt: skip
+    qp = TwoStageQP(spec, second_stage=False, jit="off", penalty=penalty)
+    qp.p[:] = np.concatenate([np.asarray(d[k]).ravel(order="F") for k in
+                              ("H", "g", "A", "lb", "ub", "lbu", "ubu")])  # fmt: skip
+    res = qp.solve()
+    assert res.status == "relaxed", res.status
+    ax = d["A"] @ res.u
+    assert np.all(ax[:7] >= d["lb"][:7] - 1e-6) and np.all(ax[:7] <= d["ub"][:7] + 1e-6)
+    assert np.all(res.u >= d["lbu"] - 1e-9) and np.all(res.u <= d["ubu"] + 1e-9)
+    relaxed = {b.name for b in res.relaxed}
+    assert relaxed and "walls" not in relaxed  # the lowest priorities give way, not the walls
+    assert np.all(ax[19:21] >= d["lb"][19:21] - 1e-6)
