@@ -32,6 +32,12 @@ FRICTION_SPREAD = 0.3  # eq. (29): friction known to ±30 % under `robust`
 ROBUST_WALL_M_S2 = 0.3
 #: The same for image features, px/s² (FEATURE_ACCEL_PX_S2 is the braking the set counts on).
 ROBUST_FEATURE_PX_S2 = 300.0
+#: Share of ``τ_max`` the torque rows leave to the servos' feedback under `robust`: with the
+#: plant's masses, inertias and friction off the model (the `within` errors) the servo adds
+#: its correction to ``τ_ff``, and a QP that plans right up to ``τ_max`` then saturates it and
+#: loses the acceleration a braking manoeuvre counts on (measured: 5–12 saturated cycles and a
+#: wall crossed by 1.2 mm in randomized pushed episodes at 0, none at 10 %).
+TORQUE_RESERVE = 0.1
 
 
 @dataclass(frozen=True)
@@ -67,6 +73,9 @@ class RobustErrors:
     wall_m: float = 0.0
     wall_m_s: float = 0.0
     friction_spread: float = 0.0
+    #: Share of ``τ_max`` the torque rows keep free for the servos' feedback (eq. (29)'s
+    #: interval widened by the dynamics' model error).
+    torque_reserve: float = 0.0
     #: Uncertain actuation ``Δp̈_max`` of eq. (23): how far the realised acceleration of a
     #: wall distance (m/s²) or an image feature (px/s²) may fall short of the commanded one
     #: for longer than a cycle; the invariant set then counts only on ``p̈_max − Δp̈_max``.
@@ -123,6 +132,7 @@ def compile_program(
             wall_m=rb.wall_m if rb else defaults.ROBUST_WALL_M,
             wall_m_s=rb.wall_m_s if rb else defaults.ROBUST_WALL_M_S,
             friction_spread=FRICTION_SPREAD,
+            torque_reserve=TORQUE_RESERVE,
             wall_m_s2=ROBUST_WALL_M_S2,
             feature_px_s2=ROBUST_FEATURE_PX_S2,
         )
@@ -144,6 +154,7 @@ def compile_program(
             True,
             "(8d), (8f), (29)",
             friction_uncertainty=errors.friction_spread,
+            torque_reserve=errors.torque_reserve,
         ),
         TaskVelocityBounds(
             "task velocity",

@@ -137,6 +137,7 @@ def _modifier_entry(program: Any, controller: Any, modifier: Any) -> dict[str, A
             "wall_m": e.wall_m,
             "wall_m_s": e.wall_m_s,
             "friction_spread": e.friction_spread,
+            "torque_reserve": e.torque_reserve,
         }
         kinds = WallConstraint | KeepVisibleConstraint | TorqueLimits
         robust_rows = [f.name for f in controller.families if isinstance(f, kinds)]

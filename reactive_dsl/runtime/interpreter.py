@@ -236,6 +236,8 @@ class Interpreter:
             p[s["robust_feature"]] = (*f, *f, e.feature_px_s2)
         if "friction_spread" in s:
             p[s["friction_spread"]] = e.friction_spread
+        if "torque_reserve" in s:
+            p[s["torque_reserve"]] = e.torque_reserve
 
     def reset(self) -> None:
         """Forget the run so far (start pose, phase, filters, target estimate, the QP's

@@ -170,3 +170,32 @@ def test_tracking_cost_minimiser_tracks_the_planned_next_state(robot: Robot) -> 
 def test_every_example_program_compiles_for_the_bundled_arm(robot: Robot, path: Path) -> None:
     tc = compile_program(parse(path.read_text(encoding="utf-8")), robot)
     assert tc.qp.m > 0
+
+
+def test_robust_torque_rows_leave_the_reserve_to_the_servos(robot: Robot) -> None:
+    """Under `robust` the torque rows (8f, 29) stop at (1 - reserve) τ_max, less the friction
+    interval; without it at τ_max. Checked on the rows' bounds the QP is handed."""
+    from reactive_dsl.compile.families.joints import TorqueLimits
+
+    ctx = CompileContext(robot=robot, Ts=0.004)
+    (block,) = TorqueLimits("t", None, "", True, "").blocks(ctx)
+    s = ctx.layout.slices
+    fn = ca.Function("t", [ctx.layout.finish()], [block.lb, block.ub])
+    p = np.zeros(ctx.layout.size)
+    q, dq = robot.q_home.copy(), np.full(robot.n, 0.3)
+    _fill(ctx, robot, q, dq, p)
+    p[s["tau_f"]] = 0.5
+    nominal = [np.array(v).ravel() for v in fn(p)]
+    np.testing.assert_allclose(nominal[1], robot.tau_max - 0.5 - robot.h)
+    np.testing.assert_allclose(nominal[0], -robot.tau_max - 0.5 - robot.h)
+    p[s["torque_reserve"]] = 0.1
+    p[s["friction_spread"]] = 0.3
+    lo, hi = (np.array(v).ravel() for v in fn(p))
+    spread = 0.3 * (robot.friction_coulomb + robot.friction_viscous * 0.3)
+    np.testing.assert_allclose(hi, 0.9 * robot.tau_max - 0.5 - spread - robot.h)
+    np.testing.assert_allclose(lo, -0.9 * robot.tau_max - 0.5 + spread - robot.h)
+    # the compiled case study writes the reserve only when robust
+    prog = parse(CASE_STUDY)
+    assert compile_program(prog, robot, CompileOptions(jit="off")).errors.torque_reserve == 0.1
+    off = CompileOptions(jit="off", robust=False)
+    assert compile_program(prog, robot, off).errors.torque_reserve == 0.0

@@ -58,13 +58,20 @@ class JointInvariantBounds(Family):
 @dataclass(eq=False)
 class TorqueLimits(Family):
     """``-tau_max <= B u + h + tau_f <= tau_max`` (8d, 8f); with ``robust``, for every friction
-    torque within ``tau_f ± spread (F_c + F_v |dq|)`` (eq. (29))."""
+    torque within ``tau_f ± spread (F_c + F_v |dq|)`` (eq. (29)), and with a share ``reserve``
+    of ``tau_max`` left to the servos' feedback, which adds to ``τ_ff`` what the nominal
+    ``B u + h`` gets wrong (the plant's masses, inertias, payload): eq. (29) with the interval
+    widened by that model error, so the commanded acceleration stays one the servo can
+    deliver. ``tau_f`` here is the torque fed forward besides ``B u + h`` (friction minus
+    the compensated push, runtime/cycle.py), so the rows bound what the servo is sent."""
 
     friction_uncertainty: float = 0.0  # fraction of the nominal friction model
+    torque_reserve: float = 0.0  # fraction of tau_max left to the servos' feedback
 
     def blocks(self, ctx: CompileContext) -> list[RowBlock]:
-        tau_max = np.asarray(ctx.robot.tau_max, dtype=float)
         spread = ctx.layout.add("friction_spread", 1)  # fraction; 0 when not robust
+        reserve = ctx.layout.add("torque_reserve", 1)  # fraction of tau_max; 0 when not robust
+        tau_max = np.asarray(ctx.robot.tau_max, dtype=float) * (1.0 - reserve)
         fc = np.asarray(ctx.robot.friction_coulomb, dtype=float)
         fv = np.asarray(ctx.robot.friction_viscous, dtype=float)
         delta = spread * (fc + fv * ca.fabs(ctx.dq))
@@ -72,4 +79,7 @@ class TorqueLimits(Family):
         return [RowBlock(self.name, ctx.M, lo - ctx.h, hi - ctx.h, hard=True, tag=self)]
 
     def parameters(self) -> dict:
-        return {"friction_uncertainty": self.friction_uncertainty}
+        return {
+            "friction_uncertainty": self.friction_uncertainty,
+            "torque_reserve": self.torque_reserve,
+        }
