@@ -10,6 +10,14 @@ That is the latency compensation: the controller projects this world estimate th
 *current* camera pose itself (eqs. (30)–(33)), so the robot's own motion during the latency
 never enters the estimate.
 
+Motion is reported only when the filter is sure of it: the filtered velocity is used (for the
+extrapolation and as the target's velocity) once it is significant, ``v̂ᵀ P_v⁻¹ v̂`` above the
+99 % chi-square quantile, and is zero before. A resting object (the usual target) then gets no
+velocity made of pixel noise, bias drift and the first frames' depth error, which the
+extrapolation over the camera's latency turned into image-point errors of 10–15 px under a
+push with no detector error at all; a moving one is tracked as before once its velocity
+stands out of the noise (a few frames).
+
 Loss: ``lost`` is True once more than ``grace_s`` has passed since the capture of the last
 accepted detection (or since the estimator started, if it never had one); from then on the
 estimate is not ``valid`` and the position stops moving. Before the first detection there is no
@@ -32,6 +40,9 @@ FloatArray = NDArray[np.float64]
 
 #: 99.9 % quantile of the chi-square distribution with 3 degrees of freedom (innovation gate).
 CHI2_3DOF_999 = 16.27
+#: 99 % quantile of the same: a velocity estimate this far from zero (in its own covariance)
+#: is motion, not noise.
+CHI2_3DOF_99 = 11.34
 
 
 class Frame(NamedTuple):
@@ -89,6 +100,8 @@ class TargetEstimator:
             ~1 mm at 0.1 m/s with 0.3 px / 2 mm noise); raise it for faster manoeuvres.
         gate_chi2: Innovation gate (squared Mahalanobis distance, 3 dof); a measurement
             beyond it is rejected as an outlier.
+        motion_chi2: Significance of the filtered velocity (squared Mahalanobis distance
+            from zero, 3 dof) above which the object counts as moving; 0 always uses it.
         max_rejections: After this many consecutive rejected detections the track restarts
             at the newest one (the object really moved, e.g. it was knocked away).
         t_start: Start time of the estimator, s; by default the first time it is called.
@@ -104,6 +117,7 @@ class TargetEstimator:
         border_inflation: float = 3.0,
         accel_psd: float = 1e-3,
         gate_chi2: float = CHI2_3DOF_999,
+        motion_chi2: float = CHI2_3DOF_99,
         max_rejections: int = 3,
         t_start: float | None = None,
     ) -> None:
@@ -119,6 +133,7 @@ class TargetEstimator:
         self.border_inflation = float(border_inflation)
         self.accel_psd = float(accel_psd)
         self.gate_chi2 = float(gate_chi2)
+        self.motion_chi2 = float(motion_chi2)
         self.max_rejections = int(max_rejections)
         self._x = np.zeros(6)
         self._P = np.zeros((6, 6))
@@ -243,7 +258,16 @@ class TargetEstimator:
 
     def _accept(self, t: float) -> bool:
         self._t_state = t
-        self._vel_state[:] = self._x[3:]
+        v = self._x[3:]
+        Pv = self._P[3:, 3:]
+        try:
+            moving = float(v @ np.linalg.solve(Pv, v)) > self.motion_chi2
+        except np.linalg.LinAlgError:  # a singular velocity covariance: certain of it
+            moving = True
+        if moving:
+            self._vel_state[:] = v
+        else:
+            self._vel_state.fill(0.0)
         self.n_accepted += 1
         return True
 

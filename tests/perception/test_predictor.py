@@ -114,3 +114,32 @@ def test_outlier_is_rejected_then_accepted_if_persistent() -> None:
     assert est.add_frame(12 / 30, det, CAM_POS, R_DOWN), "a persistent jump restarts the track"
     np.testing.assert_allclose(est.estimate(12 / 30).position, jumped, atol=1e-9)
     assert not est.add_frame(12 / 30, det, CAM_POS, R_DOWN), "stale frames are ignored"
+
+
+def test_a_resting_target_gets_no_velocity_made_of_noise() -> None:
+    """Noise on a resting object makes the filter's velocity wander; it is reported (and
+    extrapolated with) only once significant, so the resting object stays put. A moving one
+    still gets its velocity (the latency test above)."""
+    p = np.array([-0.12, 0.06, 0.04])
+
+    def run(motion_chi2: float) -> tuple[np.ndarray, np.ndarray]:
+        src = TruthSource(CAM, 0.04, latency_s=0.05, pixel_noise_px=1.0, depth_noise_m=0.005,
+                          seed=11)  # fmt: skip
+        est = TargetEstimator(CAM, 0.04, motion_chi2=motion_chi2)
+        speeds, errs = [], []
+        for k in range(round(3.0 / TS)):
+            t = k * TS
+            frame = src.step(t, p, CAM_POS, R_DOWN)
+            if frame is not None:
+                est.add_frame(*frame)
+            e = est.estimate(t)
+            if e.valid and t > 0.5:
+                speeds.append(np.linalg.norm(e.velocity))
+                errs.append(np.linalg.norm(e.position - p))
+        return np.array(speeds), np.array(errs)
+
+    gated, gated_err = run(11.34)
+    raw, raw_err = run(0.0)
+    assert (gated == 0.0).mean() > 0.95, f"moving in {(gated > 0).mean():.0%} of cycles"
+    assert raw.max() > 5e-3  # without the gate the noise is a velocity of several mm/s
+    assert gated_err.max() < raw_err.max()
