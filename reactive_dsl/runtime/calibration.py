@@ -296,6 +296,14 @@ def load_calibration(path: Path, n: int, check_friction: bool = True) -> Calibra
     return Calibration(str(data.get("robot", "")), fric, boxes, data.get("measured", {}))
 
 
+def apply_calibrated_friction(robot: Any, path: str | Path) -> None:
+    """Give ``robot`` the friction identified in the calibration file ``path``, if it has one
+    (what ``rtask run --calibration`` and every episode with a calibration do)."""
+    cal = load_calibration(Path(path), robot.n)
+    if cal.friction is not None:
+        apply_friction(robot, cal.friction)
+
+
 def apply_friction(robot: Any, fit: FrictionFit) -> None:
     """Make ``robot``'s friction model the identified one (before compiling a program)."""
     robot.friction_viscous = np.asarray(fit.viscous, dtype=float)

@@ -218,8 +218,18 @@ class EpisodeRunner:
 
         f = config.frames
         names = tuple(f.get(role) for role in ROLES)  # tcp, elbow, camera: the file's names
-        key = (config.robot, *names)
-        return self._robots.get_or(key, lambda: choose_robot(config.robot, *names))
+        calibration = config.options.get("calibration")
+        key = (config.robot, *names, calibration)
+
+        def build() -> Any:
+            choice = choose_robot(config.robot, *names)
+            if calibration is not None:  # the identified friction, as `rtask run` uses it
+                from reactive_dsl.runtime.calibration import apply_calibrated_friction
+
+                apply_calibrated_friction(choice.robot, calibration)
+            return choice
+
+        return self._robots.get_or(key, build)
 
     def _program(self, config: EpisodeConfig) -> Any:
         from reactive_dsl.language import check
@@ -259,7 +269,11 @@ class EpisodeRunner:
         if "eye_camera" not in config.options:
             cfg.eye_camera = choice.frames.get("camera") or "camera"
         opts = compile_options(cfg)
-        robot_key = (config.robot, tuple(sorted(config.frames.items())))
+        robot_key = (
+            config.robot,
+            tuple(sorted(config.frames.items())),
+            config.options.get("calibration"),
+        )
         interp = self._interpreters.get_or(
             (config.program, robot_key, opts), lambda: Interpreter(program, choice.robot, opts)
         )

@@ -107,11 +107,9 @@ def run_program(
     cfg = config or RunConfig()
     robot = robot or Robot.bundled()
     if cfg.calibration is not None:
-        from reactive_dsl.runtime.calibration import apply_friction, load_calibration
+        from reactive_dsl.runtime.calibration import apply_calibrated_friction
 
-        cal = load_calibration(Path(cfg.calibration), robot.n)
-        if cal.friction is not None:
-            apply_friction(robot, cal.friction)
+        apply_calibrated_friction(robot, cfg.calibration)
     if sim is None:
         sim = make_sim(cfg, load_scenario(cfg.scenario))
     interp = Interpreter(program, robot, compile_options(cfg))

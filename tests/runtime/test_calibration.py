@@ -90,3 +90,22 @@ def test_calibrate_command_writes_a_file_run_uses(tmp_path: Path) -> None:
     res = CliRunner().invoke(app, ["run", str(ROOT / "programs" / "reach_point.task"),
                                    "--calibration", str(bad)])  # fmt: skip
     assert res.exit_code == 2 and "1 joints, the robot 7" in res.output
+
+
+def test_episodes_use_the_calibrated_friction_as_run_does(tmp_path: Path) -> None:
+    """`reproduce --calibration` runs on the episode runner: its controller must have the
+    identified friction, not the model file's (before, only `rtask run` applied it)."""
+    from reactive_dsl.runtime.episode import EpisodeConfig, EpisodeRunner
+
+    f = FrictionFit([0.123] * 7, [0.045] * 7, 0.02, [0.0] * 7, 10)
+    p = tmp_path / "bundled.calib.toml"
+    write_calibration(Calibration("bundled", f, {}, {}), p)
+    runner = EpisodeRunner()
+    text = "reach [0.4, 0.25, 0.3]\n"
+    cal = EpisodeConfig(program=text, options={"calibration": str(p)}, perception="truth")
+    plain = EpisodeConfig(program=text, perception="truth")
+    interp, _, _ = runner.setup(cal)
+    np.testing.assert_allclose(interp.robot.friction_viscous, 0.123)
+    np.testing.assert_allclose(interp.robot.friction_coulomb, 0.045)
+    interp2, _, _ = runner.setup(plain)  # the file's friction, from a robot of its own
+    assert not np.allclose(interp2.robot.friction_viscous, 0.123)
