@@ -8,7 +8,12 @@ of it for one episode. The simulator applies it in four places and nowhere else:
   Coulomb friction and rotor armature scaled per link/joint by factors in ``1 ± value``, and a
   payload on the last link. The controller keeps its nominal model (it loads the file itself).
 * the encoders (:meth:`ErrorModel.corrupt_joints`): a constant bias per joint on ``q`` plus
-  uniform noise on ``q`` and ``q̇`` every cycle.
+  uniform noise on ``q`` and ``q̇`` every cycle. The bias is a calibration error of the joint's
+  zero: the axis servo closes its loop on the same encoder the controller reads (the
+  simulator gives it the controller's reference less the bias), so the bias moves where the
+  links are (the TCP, the camera) and not how they are driven. (Before, the servo tracked the
+  biased reference with the true angle: 1 mrad became a constant 0.6 N m fighting the
+  command, a ~1 rad/s² acceleration error on the base joint that no arm has.)
 * the camera timing (:meth:`ErrorModel.frame_timing`): per-frame latency jitter, dropped
   frames, and an error on the capture time stamped on a frame.
 * the detector (:meth:`ErrorModel.corrupt_pixel`): a pixel bias that drifts at the rate bias

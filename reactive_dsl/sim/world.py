@@ -207,6 +207,7 @@ class Sim:
         self.torque_saturated = False
         self._nominal = ErrorModel.plant_parameters(m)
         self.errors: ErrorModel | None = None
+        self._q_ref_link = np.zeros(self.n)
         self.plant_factors: dict[str, Any] = {}
         self.set_errors(errors if errors is not None else self.scenario.errors, seed)
         n = self.n
@@ -372,6 +373,11 @@ class Sim:
         """
         mj, m, d = self._mj, self.model, self.data
         servos = self._servos
+        if self.errors is not None and self.errors.spec.encoder_bias_rad > 0.0:
+            # the servo closes its loop on the same (biased) encoder the controller reads:
+            # its reference in link angles is the controller's less the bias
+            np.subtract(q_ref, self.errors.q_bias, out=self._q_ref_link)
+            q_ref = self._q_ref_link
         servos.command(q_ref, dq_ref, tau_ff, self.substeps, self.physics_dt)
         self._gripper.command(d.ctrl, gripper)
 

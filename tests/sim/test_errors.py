@@ -107,6 +107,21 @@ def test_encoders_carry_bias_and_bounded_noise() -> None:
     assert np.all(np.abs(np.array(derrs)) <= 3e-4 + 1e-12)
 
 
+def test_encoder_bias_moves_the_links_not_the_servos() -> None:
+    """An arm told to stay where its (biased) encoders say it is stays: the servo closes its
+    loop on the same encoder, so the bias is a kinematic error only. (Before, the servo
+    tracked the biased reference with the true angle and pulled every joint by its bias.)"""
+    sim = Sim(errors=ErrorSpec(encoder_bias_rad=1e-3), seed=5)
+    m = sim.reset()
+    q_true0 = sim.data.qpos[sim._qadr].copy()
+    assert np.abs(m.q - q_true0).max() > 3e-4  # the reading is off by the bias
+    q_hold = m.q.copy()
+    for _ in range(250):
+        m = sim.step(q_hold, np.zeros(7), sim.data.qfrc_bias[sim._dofadr].copy(), 0.0)
+    moved = np.abs(sim.data.qpos[sim._qadr] - q_true0).max()
+    assert moved < 3e-5, f"the arm moved {moved * 1e3:.3f} mrad towards its encoders' bias"
+
+
 def test_pixel_bias_drifts_at_the_rate_inside_the_bound() -> None:
     model = ErrorModel(WITHIN, 3, 7)
     t = np.arange(0.0, 20.0, 0.01)
