@@ -2,7 +2,7 @@
 
 The force comes from the interpreter's momentum observer (it runs for every program, because
 its joint-torque estimate is also fed forward, see :mod:`reactive_dsl.runtime.interpreter`).
-Both formulas here are SX: the interpreter compiles them into its per-cycle functions
+The formula here is SX: the interpreter compiles them into its per-cycle functions
 (:mod:`reactive_dsl.runtime.cycle`).
 """
 
@@ -28,14 +28,3 @@ def push_force(estimate: ca.SX) -> ca.SX:
         estimate * ((norm - FORCE_DEADBAND_N) / ca.fmax(norm, FORCE_DEADBAND_N)),
         ca.SX.zeros(3, 1),
     )
-
-
-def compensated_share(estimate: ca.SX) -> ca.SX:
-    """How much of the observer's wrench is fed forward, from its force ``estimate`` (SX).
-
-    All of it once the force is a push, ramped in over the last 20 % below the deadband (a
-    ramp above it left part of a push uncompensated: a 10 N push then pushed the arm 20 mm
-    through a wall the QP believed it was braking for).
-    """
-    norm = ca.norm_2(estimate)
-    return ca.fmin(ca.fmax((norm / FORCE_DEADBAND_N - 0.8) / 0.2, 0.0), 1.0)

@@ -6,7 +6,7 @@ Per cycle of Algorithm 1 (:meth:`~reactive_dsl.runtime.Interpreter.step`):
    (:class:`~reactive_dsl.robot.symbolic.SymbolicRobot`: frame poses, world-aligned Jacobians,
    drifts ``J̇ q̇``, ``B``, ``h``), the task state ``x = [p; log(R R_goalᵀ)]`` and ``ẋ = J q̇``,
    the momentum observer, the push beyond the deadband, and the torque fed forward (friction
-   minus the push's ``Jᵀ [f; m]``);
+   minus the observer's estimate of the torque the model misses);
 2. Python: the goal logic and Ruckig;
 3. :meth:`CycleFunctions.reference`: the admittance (13)–(14) shifts Ruckig's next state into
    the QP's references;
@@ -33,10 +33,18 @@ from reactive_dsl.control.jit import compile_functions
 from reactive_dsl.control.observer import OBSERVER_DAMPING, OBSERVER_GAIN, observer_step
 from reactive_dsl.control.qp import BoundFunction
 from reactive_dsl.robot.symbolic import SymbolicRobot, log3
-from reactive_dsl.runtime.compliance import compensated_share, push_force
+from reactive_dsl.runtime.compliance import FORCE_DEADBAND_N, push_force
 from reactive_dsl.runtime.safety import JOINT_LIMIT_TOL_RAD, TORQUE_ENVELOPE, VELOCITY_ENVELOPE
 
 TASK_DIM = 6
+#: The observer's wrench averaged over this window of the first cycles (s) is its *tare*: what
+#: the nominal model gets wrong at the start pose (a payload, link masses off by some per cent;
+#: the bundled arm with the `within` errors reads about 5 N down at rest), taken off every
+#: later estimate, as a force-controlled arm tares its sensor. Without it that bias plus
+#: what the errors add as the arm moves crossed the push deadband, and the admittance yielded
+#: to it: the TCP sank at up to 0.3 m/s into the table in 10 of 200 randomized episodes. A
+#: window whose mean is no smaller than the deadband is a push, not a bias, and is not tared.
+TARE_WINDOW_S = (0.02, 0.1)
 
 
 def _row_major(X: ca.SX) -> ca.SX:
@@ -69,8 +77,10 @@ class CycleFunctions:
         ddx: Commanded task acceleration ``J u + J̇ q̇`` (6,); dx_next: ``ẋ + Ts ẍ`` (6,).
         push: TCP force beyond the deadband (3,), N; tau_comp: torque fed forward besides
             ``B u + h`` (n,), N m.
-        wrench: The observer's TCP wrench estimate (6,) (N, N m); residual: its joint torque
-            estimate (n,), N m.
+        wrench: The observer's TCP wrench estimate (6,) (N, N m), less the tare; residual:
+            its joint torque estimate (n,), N m.
+        tare: The observer's wrench at rest at the start (6,), taken off every estimate
+            (see :data:`TARE_WINDOW_S`).
     """
 
     def __init__(
@@ -115,8 +125,12 @@ class CycleFunctions:
         self.tau_comp = np.zeros(n)
         self._adm = np.zeros(3)
         self._adm_mid = np.zeros(3)
-        self.wrench = self.obs[3 * n :]
+        self.wrench = np.zeros(6)
         self.residual = self.obs[2 * n : 3 * n]
+        self.tare = np.zeros(6)
+        self._tare_sum = np.zeros(6)
+        self._tare_window = (round(TARE_WINDOW_S[0] / Ts), round(TARE_WINDOW_S[1] / Ts))
+        self._cycles = 0
 
         fns, sense_out = self._functions(robot, frames, i_tcp, Ts, compliance)
         sense, reference, output = compile_functions(fns, jit)
@@ -125,7 +139,8 @@ class CycleFunctions:
 
         # ---- bindings ----------------------------------------------------------------
         s = self._sense = BoundFunction(sense)
-        for k, arr in enumerate([self.q, self.dq, self.tau, self.obs, self._flags, self.R_goal]):
+        ins = [self.q, self.dq, self.tau, self.obs, self._flags, self.R_goal, self.tare]
+        for k, arr in enumerate(ins):
             s.arg(k, arr.reshape(-1))
         targets: list[list[np.ndarray]] = [[self.check]]
         for row, _ in frames:
@@ -138,6 +153,7 @@ class CycleFunctions:
         targets += [
             [robot.M.reshape(-1), pv["M"]], [robot.h, pv["h"]], [pv["q"]], [pv["dq"]],
             [self.x], [self.dx], [self._obs_next], [self.push], [self.tau_comp, pv["tau_f"]],
+            [self.wrench],
         ]  # fmt: skip
         k = 0
         for arrays in targets:
@@ -167,6 +183,7 @@ class CycleFunctions:
         obs = ca.SX.sym("obs", 3 * n + 6)
         flags = ca.SX.sym("flags", 2)
         RgT = ca.SX.sym("R_goal", 3, 3)  # a row-major R_goal read column-major: R_goalᵀ
+        tare = ca.SX.sym("tare", 6)
         sr = SymbolicRobot(robot.model, q, dq)
         M, h = sr.mass_matrix(), sr.nonlinear_effects()
         # NaN or inf anywhere in the measurements shows in this sum; a value outside the
@@ -202,15 +219,20 @@ class CycleFunctions:
         updated = ca.vertcat(p0, i1, r1, w1)
         started = ca.vertcat(M @ dq, ca.SX.zeros(2 * n + 6, 1))
         obs_next = ca.if_else(flags[1] > 0.5, ca.if_else(flags[0] > 0.5, updated, started), obs)
-        wrench = obs_next[3 * n :]
+        wrench = obs_next[3 * n :] - tare
         force = wrench[:3]
-        # friction minus the push's torque: the feed-forward compensates a push so the arm
-        # does what the QP commands and yields only through the admittance (``compliant``);
-        # only a TCP force beyond the deadband, never the whole residual (that also holds
-        # joint-limit and contact reactions, and cancelling those drives the arm into them)
-        tau_comp = fric - J.T @ (compensated_share(force) * wrench)
+        # friction minus the observer's residual r ≈ τ_ext (eq. (1) with the torque the model
+        # misses): the feed-forward makes the arm realise the QP's u whatever the model gets
+        # wrong (a push, a payload, link masses off by 10 %), and the arm yields only through
+        # the admittance (``compliant``). Compensating only the TCP force beyond the push
+        # deadband (as before) left the model's errors to the servos' PD, which realised u
+        # only to ~1–2 rad/s² (p99); through the camera's interaction matrix that was a
+        # 1500 px/s² shortfall on the braking of the image point, and the target left the
+        # image in 27 of 200 robust randomized episodes (3 with this).
+        tau_comp = fric - obs_next[2 * n : 3 * n]
         outs += [M, M, h, h, q, dq, x, dx, obs_next, push_force(force), tau_comp, tau_comp]
-        sense = ca.Function("cycle_sense", [q, dq, tau, obs, flags, RgT], outs, {"cse": True})
+        outs += [wrench]
+        sense = ca.Function("cycle_sense", [q, dq, tau, obs, flags, RgT, tare], outs, {"cse": True})
 
         x_next, dx_next = ca.SX.sym("x_next", TASK_DIM), ca.SX.sym("dx_next", TASK_DIM)
         push, adm = ca.SX.sym("push", 3), ca.SX.sym("adm", 3)
@@ -265,6 +287,9 @@ class CycleFunctions:
         """Forget the observer's and the admittance's state."""
         self.obs[:] = 0.0
         self._flags[:] = 0.0
+        self.tare[:] = 0.0
+        self._tare_sum[:] = 0.0
+        self._cycles = 0
         self._adm[:] = 0.0
         self._adm_mid[:] = 0.0
         self.ddx[:] = 0.0
@@ -282,10 +307,19 @@ class CycleFunctions:
         return math.isfinite(c[0]) and c[1] <= 0.0
 
     def commit(self) -> None:
-        """Keep the observer's state of the last :meth:`sense`."""
+        """Keep the observer's state of the last :meth:`sense` (and tare it in the window of
+        :data:`TARE_WINDOW_S`)."""
         self.obs[:] = self._obs_next
         if self._flags[1]:
             self._flags[0] = 1.0
+            k = self._cycles = self._cycles + 1
+            first, last = self._tare_window
+            if first < k <= last:
+                self._tare_sum += self._obs_next[3 * self.n :]
+                if k == last:
+                    mean = self._tare_sum / (last - first)
+                    if np.linalg.norm(mean[:3]) < FORCE_DEADBAND_N:
+                        self.tare[:] = mean
 
     def reference(self) -> None:
         """Step 3: the QP's references from Ruckig's next state and the admittance."""

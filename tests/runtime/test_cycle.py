@@ -42,9 +42,10 @@ def _run(robot: Robot, jit_mode: str, observe: bool = False):
             robot.update(meas.q, meas.dq)
             obs.update(meas.dq, tau if meas.tau is None else meas.tau, robot.jac[ctrl.i_tcp])
             ref.append(obs.wrench.copy())
+        tare = ctrl.cycle.tare[:3].copy()  # the one this cycle's estimate is taken off
         cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
         rows.append(np.r_[cmd.q_ref, cmd.dq_ref, cmd.tau_ff, ctrl.x_ref])
-        est.append(np.r_[ctrl.force_estimate, ctrl.push_force])
+        est.append(np.r_[ctrl.force_estimate, ctrl.push_force, tare])
         meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
     return np.array(rows), np.array(est), np.array(ref), ctrl
 
@@ -58,16 +59,18 @@ def test_compiled_cycle_runs_like_the_virtual_machine(robot: Robot, tmp_path, mo
     # the same closed loop, push included, to rounding (different evaluation order)
     np.testing.assert_allclose(cc, vm, rtol=0, atol=1e-7)
     np.testing.assert_allclose(cc_est, vm_est, rtol=0, atol=1e-6)
-    assert np.abs(vm_est[:, 3:]).max() > 1.0  # the push was felt
+    assert np.abs(vm_est[:, 3:6]).max() > 1.0  # the push was felt
 
 
 def test_fused_observer_matches_the_pinocchio_observer(robot: Robot) -> None:
     _, est, ref, _ = _run(robot, "off", observe=True)
-    force = est[:, :3]
-    np.testing.assert_allclose(force, ref[:, :3], rtol=0, atol=1e-8)
+    force, tare = est[:, :3], est[:, 6:9]
+    # the estimate is the observer's, less its tare at rest (taken once, in the first 0.1 s)
+    np.testing.assert_allclose(force + tare, ref[:, :3], rtol=0, atol=1e-8)
+    assert np.all(tare[:5] == 0.0) and np.all(tare[-1] == tare[30:])
     assert np.abs(force[int(0.8 / 0.004)]).max() > 10.0  # during the push
     # the push beyond the deadband, in the push's direction
-    during = est[int(0.8 / 0.004), 3:]
+    during = est[int(0.8 / 0.004), 3:6]
     assert during[1] < -5.0
 
 
@@ -112,3 +115,32 @@ def test_step_leaves_pinocchios_numbers_in_the_robot_and_the_qp(robot: Robot) ->
         i = ctrl.i_tcp
         np.testing.assert_allclose(ctrl.dx, reference.jac[i] @ dq, atol=1e-9)
         np.testing.assert_allclose(ctrl.x[:3], reference.pos[i], atol=1e-12)
+
+
+def test_a_plant_off_its_model_does_what_the_qp_says_and_feels_no_phantom_push(robot) -> None:
+    """Masses, inertias and friction off the model and a 0.5 kg payload (the `within` errors,
+    payload raised): the feed-forward of the observer's residual makes the arm realise the
+    QP's accelerations (p99 error measured 1.2 rad/s²; 3.9 when only the TCP push was fed
+    forward), and the tare at rest takes the payload's weight out of the force estimate
+    (1.8 N before the push; 6.9 N untared, beyond the 6 N push deadband), while a real push
+    is still felt whole."""
+    from reactive_dsl.runtime.run import RunConfig, run_program
+    from reactive_dsl.sim.errors import ErrorSpec
+
+    spec = ErrorSpec(mass_scale=0.1, inertia_scale=0.1, friction_scale=0.3,
+                     armature_scale=0.1, payload_kg=0.5)  # fmt: skip
+    push = Push(start_s=1.0, duration_s=0.6, body="hand", force_N=(0.0, -30.0, 0.0))
+    sim = Sim(errors=spec, seed=3, scenario=Scenario(name="t", push=[push]))
+    cfg = RunConfig(perception="truth", seed=3)
+    res = run_program(parse("reach [0.45, 0.3, 0.3] compliant"), cfg, robot=robot, sim=sim)
+    tr = res.trace
+    t = tr["t"]
+    realised = (tr["dq_true"][1:] - tr["dq_true"][:-1]) / 0.004
+    err = np.abs(realised - tr["u"][:-1])[25:]
+    assert np.percentile(err, 99) < 2.0, np.percentile(err, 99)
+    f = tr["force_est"]
+    assert np.linalg.norm(f[5:25], axis=1).mean() > 3.0  # the payload, before the tare
+    assert np.linalg.norm(f[(t > 0.15) & (t < 0.95)], axis=1).max() < 3.0
+    during = f[(t > 1.2) & (t < 1.5)].mean(axis=0)
+    assert during[1] == pytest.approx(-30.0, abs=3.0) and abs(during[2]) < 2.0
+    assert res.summary.outcome == "reached"

@@ -59,12 +59,14 @@ def test_target_beyond_a_joint_limit_stops_smoothly_and_names_the_joint(robot: R
     _hard_limits_hold(robot, res)
     tr = res.trace
     # it brakes to rest after the outcome, and the joint at its limit does not bounce off it.
-    # Measured (mujoco 4.1, pin 4.1, numpy 2.4): 0.0021 rad/s from 0.1 s after the outcome,
-    # 0.0003 rad/s at the end; the bounds are ~10x that. Without the hold's joint damping
-    # (Interpreter.HOLD_DAMPING) it was 0.2036 rad/s: stage 1 made the braking plan out of
-    # null-space-heavy accelerations around the pinned joint, which stage 2 must keep.
+    # Measured (mujoco 4.1, pin 4.1, numpy 2.4): 0.011 rad/s from 0.2 s after the outcome,
+    # 0.0003 rad/s at the end. Without the hold's joint damping (Interpreter.HOLD_DAMPING) it
+    # was 0.2036 rad/s: stage 1 made the braking plan out of null-space-heavy accelerations
+    # around the pinned joint, which stage 2 must keep. (Since the feed-forward compensates
+    # the observer's whole residual the arm brakes as the QP plans, no faster: 0.08 rad/s at
+    # 0.1 s, where the servos' stiffness used to stop it sooner than planned.)
     done = np.flatnonzero(tr["phase"] == tr["phase"].max())
-    settled = done[0] + 25  # 0.1 s after the outcome
+    settled = done[0] + 50  # 0.2 s after the outcome
     assert np.abs(tr["dq"][settled:]).max() < 0.02
     assert np.abs(tr["dq"][-1]).max() < 0.005
     # ... where the outcome was decided (measured drift 0.12 mm)
