@@ -101,6 +101,7 @@ def record(draw: EpisodeDraw, summary: dict[str, Any]) -> dict[str, Any]:
         "joint_limit_violations": int(summary["joint_limit_violations"]),
         "torque_limit_violations": int(summary["torque_limit_violations"]),
         "torque_saturated_cycles": int(summary["torque_saturated_cycles"]),
+        "scene_contact_cycles": int(summary.get("scene_contact_cycles", 0)),
         "qp_relaxed_cycles": int(summary["qp_infeasible_cycles"]),
         "max_push_N": float(summary["max_push_N"]),
     }
@@ -124,6 +125,10 @@ def aggregate(records: list[dict[str, Any]]) -> dict[str, Any]:
         "runs_joint_violation": sum(r["joint_limit_violations"] > 0 for r in records),
         "runs_torque_violation": sum(r["torque_limit_violations"] > 0 for r in records),
         "runs_torque_saturated": sum(r["torque_saturated_cycles"] > 0 for r in records),
+        "runs_scene_contact": sum(r["scene_contact_cycles"] > 0 for r in records),
+        "runs_wall_crossed_with_contact": sum(
+            r["wall_crossed"] and r["scene_contact_cycles"] > 0 for r in records
+        ),
         "qp_relaxed_cycles": sum(r["qp_relaxed_cycles"] for r in records),
         "outcomes": {o: sum(r["outcome"] == o for r in records) for o in
                      sorted({r["outcome"] for r in records})},

@@ -281,6 +281,7 @@ def simulate(
             meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
             cols["torque_excess"][k] = getattr(sim, "torque_excess", -np.inf)
             cols["torque_saturated"][k] = getattr(sim, "torque_saturated", False)
+            cols["scene_contact"][k] = getattr(sim, "scene_contact", False)
     except KeyboardInterrupt:  # SIGINT: stop, and summarise what ran
         interrupted = True
     wall_time = time.perf_counter() - wall_time
@@ -328,6 +329,7 @@ def summarise(
     # measured torque is already clipped and can never exceed the limit
     torque_viol = int(np.count_nonzero(trace["torque_excess"] > TORQUE_TOL))
     torque_sat = int(np.count_nonzero(trace["torque_saturated"]))
+    contact = int(np.count_nonzero(trace["scene_contact"]))
     wm = trace["wall_margin"]
     wall_min = float(wm.min()) if wm.size else None
     # visibility is judged while `keep_visible` is in force (for `grasp`: until the pre-grasp
@@ -392,6 +394,7 @@ def summarise(
         joint_limit_violations=joint_viol,
         torque_limit_violations=torque_viol,
         torque_saturated_cycles=torque_sat,
+        scene_contact_cycles=contact,
         max_push_N=float(sim.max_push_N),
         message=message,
         rtask_version=__version__,

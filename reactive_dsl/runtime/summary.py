@@ -103,6 +103,10 @@ class Summary(BaseModel):
     fault: str | None = None
     #: Cycles in which a servo sat at its torque limit (the plant clipped the demand).
     torque_saturated_cycles: int = 0
+    #: Cycles that ended with the moving arm (links, hand, fingers) touching the fixed scene
+    #: (table, floor); a free object such as the target does not count. No controller term
+    #: models such a contact: its reaction enters the observer as if it were a push.
+    scene_contact_cycles: int = 0
     #: The target's true projection left the image while `keep_visible` was in force, whatever
     #: the task's outcome (a short loss is bridged by the perception grace period).
     target_left_image: bool = False

@@ -205,6 +205,10 @@ class Sim:
         self.torque_excess = -math.inf
         #: Some servo sat at its torque limit during the last step (the plant clipped it).
         self.torque_saturated = False
+        #: Some arm link, the hand or a finger touched the fixed scene (table, floor; not a
+        #: free object such as the target) at the end of the last step.
+        self.scene_contact = False
+        self._geom_role = _geom_roles(m, servos.joints)
         self._nominal = ErrorModel.plant_parameters(m)
         self.errors: ErrorModel | None = None
         self._q_ref_link = np.zeros(self.n)
@@ -339,6 +343,7 @@ class Sim:
         if self.errors is not None:
             self.errors.reset()
         self.torque_excess, self.torque_saturated = -math.inf, False
+        self.scene_contact = False
         self._eye.reset()
         self._object_rest_z = {
             name: float(d.xpos[b, 2]) for name, b in self._names[mj.mjtObj.mjOBJ_BODY].items()
@@ -398,6 +403,11 @@ class Sim:
             servos.advance()
         self.torque_excess = excess
         self.torque_saturated = excess >= -1e-9 * float(self.tau_max.min())
+        if d.ncon:
+            roles = self._geom_role[d.contact.geom]  # (ncon, 2): 1 robot, 2 fixed scene
+            self.scene_contact = bool(np.any(roles[:, 0] * roles[:, 1] == 2))
+        else:
+            self.scene_contact = False
         self._k += 1
         if d.time < self.t - 1e-6:  # MuJoCo resets the data when the accelerations blow up
             raise TaskRuntimeError(
@@ -537,3 +547,25 @@ class Sim:
             f"Sim(scene={os.path.basename(self.scene_path)!r}, scenario={self.scenario.name!r}, "
             f"t={self.t:.3f}, camera={self.camera_enabled})"
         )
+
+
+def _geom_roles(m: Any, joints: list[int]) -> np.ndarray:
+    """Per geom: 1 for the moving arm (the subtree of its first joint: links, hand, fingers),
+    2 for the fixed scene (the world and bodies welded to it), 0 for the base the arm stands
+    on (it touches its mount by design) and for free bodies (the target, other objects)."""
+    from reactive_dsl.sim.errors import arm_bodies
+
+    role = np.full(m.nbody, 2, dtype=np.int64)
+    role[arm_bodies(m, joints)] = 1
+    b = int(m.body_parentid[m.jnt_bodyid[joints[0]]])
+    while b > 0:  # the base the arm stands on
+        role[b] = 0
+        b = int(m.body_parentid[b])
+    for b in range(1, m.nbody):  # a body that moves on its own joints (and its children)
+        c = b
+        while c > 0 and role[c] == 2:
+            if m.body_jntnum[c] > 0:
+                role[b] = 0
+                break
+            c = int(m.body_parentid[c])
+    return role[m.geom_bodyid]

@@ -20,11 +20,13 @@ def _program():
     return prog
 
 
-def _shove(tmp_path: Path, newton: float) -> str:
+def _shove(
+    tmp_path: Path, newton: float, down: float = 0.0, start: float = 0.3, length: float = 0.6
+) -> str:
     f = tmp_path / "shove.toml"
     f.write_text(
-        f'name = "shove"\n[[push]]\nstart_s = 0.3\nduration_s = 0.6\nbody = "hand"\n'
-        f"force_N = [0.0, {-newton}, 0.0]\nramp_s = 0.1\n"
+        f'name = "shove"\n[[push]]\nstart_s = {start}\nduration_s = {length}\nbody = "hand"\n'
+        f"force_N = [0.0, {-newton}, {-down}]\nramp_s = 0.1\n"
     )
     return str(f)
 
@@ -77,9 +79,17 @@ def test_image_loss_is_reported_apart_from_a_reached_task() -> None:
     assert s.frames_target_outside > 0 and s.target_left_image
 
 
+def test_touching_the_table_is_counted(tmp_path: Path) -> None:
+    """A compliant arm shoved down yields onto the table: those cycles are counted (the
+    table's reaction is no term of the controller's, see docs/reproduction.md)."""
+    sc = _shove(tmp_path, 0.0, down=60.0, start=1.0, length=1.0)  # from 10 cm above it
+    s = run_program(_program(), RunConfig(scenario=sc, perception="truth", duration=2.5)).summary
+    assert s.scene_contact_cycles > 0
+
+
 def test_an_exact_world_counts_nothing() -> None:
     s = run_program(_program(), RunConfig(scenario="nominal", perception="truth")).summary
     assert s.success
-    assert s.torque_limit_violations == s.torque_saturated_cycles == 0
+    assert s.torque_limit_violations == s.torque_saturated_cycles == s.scene_contact_cycles == 0
     assert not s.wall_crossed and s.wall_relaxed_cycles == 0 and not s.target_left_image
     assert s.errors == {}
