@@ -92,7 +92,13 @@ class TargetEstimator:
             Default 0.5 s: 15 frames at 30 Hz, long enough to ride out a few missed or
             rejected frames, short enough that the controller never steers for long on
             extrapolation alone.
-        pixel_sigma_px: Standard deviation of the detected centre, px.
+        pixel_sigma_px: Standard deviation of the detected centre, px. Default 1 px, a real
+            blob detector's centroid noise (the `within` errors: ±2 px uniform, σ 1.15 px).
+            It was 0.5 px, our rendered detector's: against a real camera's noise and drifting
+            bias the gate then rejected good detections, the track restarted and its first
+            frames' velocity threw the image point 20 px off (one of 200 randomized
+            episodes lost the target so; with 1 px none did on three seeds but the ones
+            that touched the table).
         radius_sigma_px: Standard deviation of the detected apparent radius, px.
         border_inflation: Factor on both sigmas for detections cut by the image border.
         accel_psd: Power spectral density of the white-acceleration process noise, m²/s³.
@@ -112,7 +118,7 @@ class TargetEstimator:
         camera: PinholeCamera,
         object_radius: float,
         grace_s: float = 0.5,
-        pixel_sigma_px: float = 0.5,
+        pixel_sigma_px: float = 1.0,
         radius_sigma_px: float = 0.3,
         border_inflation: float = 3.0,
         accel_psd: float = 1e-3,
