@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from reactive_dsl.compile.context import CompileContext
 from reactive_dsl.compile.families import (
     Family,
@@ -76,6 +78,11 @@ class RobustErrors:
     #: Share of ``τ_max`` the torque rows keep free for the servos' feedback (eq. (29)'s
     #: interval widened by the dynamics' model error).
     torque_reserve: float = 0.0
+    #: One-step error of a joint's position (rad) and velocity (rad/s) the joint invariant
+    #: set (3) keeps clear of the limits; 0 leaves its fixed margins (1 mrad, 1 % of q̇_max).
+    #: Only a calibration sets them (``rtask calibrate`` measures the residual).
+    joint_rad: float = 0.0
+    joint_rad_s: float = 0.0
     #: Uncertain actuation ``Δp̈_max`` of eq. (23): how far the realised acceleration of a
     #: wall distance (m/s²) or an image feature (px/s²) may fall short of the commanded one
     #: for longer than a cycle; the invariant set then counts only on ``p̈_max − Δp̈_max``.
@@ -146,7 +153,19 @@ def compile_program(
         return _span_text(program, m.span) if m is not None else ""
 
     families: list[Family] = [
-        JointInvariantBounds("joint invariant bounds", None, "", True, "(3), (8e)"),
+        JointInvariantBounds(
+            "joint invariant bounds",
+            None,
+            "",
+            True,
+            "(3), (8e)",
+            # a calibration's measured one-step joint residual widens the set's margins
+            position_margin=max(JointInvariantBounds.position_margin, errors.joint_rad),
+            velocity_margin=max(
+                JointInvariantBounds.velocity_margin,
+                errors.joint_rad_s / float(np.min(robot.dq_max)),
+            ),
+        ),
         TorqueLimits(
             "torque limits",
             None,

@@ -16,7 +16,8 @@ simulated arm with the world's errors in force:
 3. The boxes: measurement errors from the largest measured ones, model errors from the 99th
    percentile of the one-step residual, and the uncertain actuation (23) from the largest
    shortfall of the acceleration that lasts a braking manoeuvre (the 0.1 s mean), each times
-   :data:`SAFETY`.
+   :data:`SAFETY`; for the joints, the largest one-step residual of position and velocity,
+   which the joint invariant set (3) then keeps clear of the limits.
 
 The result is written as ``<stem>.calib.toml`` (:func:`write_calibration`) and read back by
 :func:`load_calibration`; ``rtask run`` uses the friction model and, for ``robust`` without
@@ -213,6 +214,9 @@ def boxes_from_runs(runs: list[tuple[Any, Any, list[Any]]], Ts: float) -> tuple[
             "one_step_position_max_rad": max(joint["r_p"]),
             "one_step_velocity_max_rad_s": max(joint["r_dp"]),
         }
+        # the joint invariant set (3) keeps the largest one-step error clear of the limits
+        boxes["joint_rad"] = SAFETY * max(joint["r_p"])
+        boxes["joint_rad_s"] = SAFETY * max(joint["r_dp"])
     return boxes, measured
 
 
@@ -259,7 +263,10 @@ def write_calibration(cal: Calibration, path: Path) -> None:
     path.write_text("\n".join(lines))
 
 
-ROBUST_KEYS = ("wall_m", "wall_m_s", "wall_m_s2", "feature_px", "feature_px_s", "feature_px_s2")
+ROBUST_KEYS = (
+    "wall_m", "wall_m_s", "wall_m_s2", "feature_px", "feature_px_s", "feature_px_s2",
+    "joint_rad", "joint_rad_s",
+)  # fmt: skip
 
 
 def load_calibration(path: Path, n: int, check_friction: bool = True) -> Calibration:

@@ -67,6 +67,17 @@ def test_calibrated_boxes_serve_robust_without_numbers() -> None:
     assert (e.feature_px, e.wall_m, e.wall_m_s2) == (17.0, 0.003, 0.5)
     e = compile_program(given, robot, opts).errors
     assert e.wall_m != 0.003 and e.feature_px != 17.0  # explicit numbers win
+    # the measured joint residual widens the joint invariant set's margins
+    from reactive_dsl.compile.families import JointInvariantBounds
+
+    cal_j = (*cal, ("joint_rad", 0.004), ("joint_rad_s", 0.05))
+    tc = compile_program(bare, robot, CompileOptions(calibrated=cal_j, jit="off"))
+    (joints,) = [f for f in tc.families if isinstance(f, JointInvariantBounds)]
+    assert joints.position_margin == 0.004
+    assert joints.velocity_margin == pytest.approx(0.05 / robot.dq_max.min())
+    plain = compile_program(bare, robot, CompileOptions(jit="off"))
+    (joints,) = [f for f in plain.families if isinstance(f, JointInvariantBounds)]
+    assert (joints.position_margin, joints.velocity_margin) == (1e-3, 0.01)
 
 
 def test_calibrate_command_writes_a_file_run_uses(tmp_path: Path) -> None:
@@ -76,7 +87,7 @@ def test_calibrate_command_writes_a_file_run_uses(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     cal = load_calibration(out, 7)
     assert cal.friction is not None and len(cal.friction.viscous) == 7
-    assert {"wall_m", "wall_m_s", "feature_px", "feature_px_s"} <= set(cal.boxes)
+    assert {"wall_m", "wall_m_s", "feature_px", "feature_px_s", "joint_rad"} <= set(cal.boxes)
     assert cal.measured["walls"]["one_step_velocity_max_m_s"] > 0
     assert cal.measured["joints"]["one_step_position_max_rad"] > 0
     run = CliRunner().invoke(app, ["run", str(ROOT / "programs" / "reach_point.task"),
