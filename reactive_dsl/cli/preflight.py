@@ -157,6 +157,38 @@ def check_file_out(path: Path, option: str) -> None:
         raise fail(f"{option} {path}: its folder is not writable")
 
 
+def run_inputs_or_exit(
+    src: Source,
+    robot=None,
+    tcp=None,
+    elbow=None,
+    camera=None,
+    *,
+    ignore_lint: bool,
+    duration: float | None,
+    scenario: str,
+    errors: str | None,
+    error_scale: float,
+):
+    """The validation ``run`` and ``reproduce`` share before anything runs: the program (its
+    diagnostics and exit 2 if it has none), the robot, lint against both, the duration, the
+    scenario and ``--errors``. Returns ``(program, robot choice)``."""
+    import typer
+
+    from reactive_dsl.cli.common import EXIT_BAD_INPUT, check_source
+
+    program, diagnostics = check_source(src)
+    if program is None:
+        print_diagnostics([(src, diagnostics)], OutputFormat.text)
+        raise typer.Exit(EXIT_BAD_INPUT)
+    choice = robot_or_exit(robot, tcp, elbow, camera)
+    lint_blocks(src, program, choice, ignore_lint)
+    check_duration(duration, program.instruction.timeout_s)
+    scenario_or_exit(scenario)
+    errors_or_exit(errors, error_scale)
+    return program, choice
+
+
 def robot_or_exit(robot, tcp, elbow, camera):
     """:func:`~reactive_dsl.cli.common.choose`, with a bad robot as exit 2."""
     from reactive_dsl.cli.common import choose

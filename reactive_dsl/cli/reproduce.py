@@ -17,27 +17,20 @@ from reactive_dsl.cli.common import (
     ErrorsOpt,
     ForceOpt,
     IgnoreLintOpt,
-    OutputFormat,
     Perception,
     SeedOpt,
     Source,
     WorkersOpt,
-    check_source,
     fail,
-    print_diagnostics,
     read_source,
     stderr,
     stdout,
 )
 from reactive_dsl.cli.preflight import (
     EXIT_INTERRUPTED,
-    check_duration,
     commit_or_exit,
-    errors_or_exit,
-    lint_blocks,
     prepare_out,
-    robot_or_exit,
-    scenario_or_exit,
+    run_inputs_or_exit,
     write_files,
 )
 from reactive_dsl.display import length
@@ -91,23 +84,13 @@ def reproduce_cmd(
 
     Example: `rtask reproduce --out repro` (writes repro/robust/ and repro/non_robust/).
     """
-    from reactive_dsl.language import check
     from reactive_dsl.runtime.run import RunConfig, run_program
 
-    if file is None:
-        src = Source("case_study.task", CASE_STUDY_PROGRAM)
-        program, diagnostics = check(CASE_STUDY_PROGRAM, src.name)
-    else:
-        src = read_source(file)
-        program, diagnostics = check_source(src)
-    if program is None:
-        print_diagnostics([(src, diagnostics)], OutputFormat.text)
-        raise typer.Exit(EXIT_BAD_INPUT)
-    choice = robot_or_exit(None, None, None, None)
-    lint_blocks(src, program, choice, ignore_lint)
-    check_duration(duration, program.instruction.timeout_s)
-    scenario_or_exit(scenario)
-    errors_or_exit(errors, error_scale)
+    src = Source("case_study.task", CASE_STUDY_PROGRAM) if file is None else read_source(file)
+    program, _ = run_inputs_or_exit(
+        src, ignore_lint=ignore_lint, duration=duration, scenario=scenario, errors=errors,
+        error_scale=error_scale,
+    )  # fmt: skip
     if episodes is not None:
         if episodes < 1:
             raise fail("--episodes must be at least 1")

@@ -18,7 +18,6 @@ from rich.table import Table
 from rich.text import Text
 
 from reactive_dsl.cli.common import (
-    EXIT_BAD_INPUT,
     EXIT_FAILED,
     EXIT_OK,
     RERUN_MISSING,
@@ -28,14 +27,11 @@ from reactive_dsl.cli.common import (
     ErrorsOpt,
     ForceOpt,
     IgnoreLintOpt,
-    OutputFormat,
     Perception,
     RobotOpt,
     SeedOpt,
     TcpOpt,
-    check_source,
     fail,
-    print_diagnostics,
     read_source,
     rerun_available,
     stderr,
@@ -44,13 +40,9 @@ from reactive_dsl.cli.common import (
 )
 from reactive_dsl.cli.preflight import (
     EXIT_INTERRUPTED,
-    check_duration,
     check_file_out,
-    errors_or_exit,
-    lint_blocks,
     prepare_out,
-    robot_or_exit,
-    scenario_or_exit,
+    run_inputs_or_exit,
     write_run,
 )
 from reactive_dsl.display import constraint_name, length
@@ -227,20 +219,15 @@ def run_cmd(
 
     # one validation pass: nothing runs until every input is known to be usable
     src = read_source(file)
-    program, diagnostics = check_source(src)
-    if program is None:
-        print_diagnostics([(src, diagnostics)], OutputFormat.text)
-        raise typer.Exit(EXIT_BAD_INPUT)
-    choice = robot_or_exit(robot, tcp, elbow, camera)
-    lint_blocks(src, program, choice, ignore_lint)
-    check_duration(duration, program.instruction.timeout_s)
-    scenario_or_exit(scenario)
+    program, choice = run_inputs_or_exit(
+        src, robot, tcp, elbow, camera, ignore_lint=ignore_lint, duration=duration,
+        scenario=scenario, errors=errors, error_scale=error_scale,
+    )  # fmt: skip
     from reactive_dsl.runtime.calibration import calibration_path, load_calibration
 
     if calibration is None and not no_calibration:
         found = calibration_path(None if choice.bundled else choice.path)
         calibration = found if found.is_file() else None
-    errors_or_exit(errors, error_scale)
     try:
         if calibration is not None and not no_calibration:
             load_calibration(calibration, choice.robot.n)  # a bad file is bad input, up front
