@@ -106,7 +106,8 @@ class Command:
     Attributes:
         q_ref: joint positions for the next cycle (n,), rad (eq. (1)).
         dq_ref: joint velocities for the next cycle (n,), rad/s.
-        tau_ff: feed-forward torque ``B u + h + tau_f`` (n,), N m.
+        tau_ff: feed-forward torque ``B u + h + tau_f - r`` (friction less the observer's
+            residual, see :mod:`~reactive_dsl.runtime.cycle`) (n,), N m.
         gripper: 0 open, 1 closed.
     """
 
