@@ -8,7 +8,9 @@ holes), largest external contour, area and roundness gates, then the silhouette 
   radial semi-axis is ``a = 2 sqrt(μ_rr - 1/12)`` (``μ_rr`` the central second moment along the
   direction from the principal point, ``1/12`` px² the pixel's own spread);
 * a blob cut by the image border (``touches_border``): the sphere's tangent cone is fitted to
-  the contour points that are *not* on the border (linear least squares, exact for a sphere),
+  the contour points that are *not* on the border (linear least squares, exact for a sphere,
+  on the consensus of a RANSAC so that an occluder's edge, e.g. the gripper's fingers, is
+  left out),
   and the ellipse is re-derived from that cone, so the depth does not collapse with the visible
   area. The fit is still less certain than a full blob; consumers weigh it accordingly
   (:class:`~reactive_dsl.perception.predictor.TargetEstimator` inflates its noise).
@@ -125,6 +127,70 @@ def fit_sphere_cone(points_uv: ArrayLike, camera: PinholeCamera) -> tuple[FloatA
     if rank < 3 or norm_w <= 1.0 or w[2] <= 0.0:
         return None
     return w / norm_w, math.acos(1.0 / norm_w)
+
+
+def fit_sphere_cone_robust(
+    points_uv: ArrayLike,
+    camera: PinholeCamera,
+    tol_px: float = 1.5,
+    iterations: int = 60,
+    seed: int = 0,
+) -> tuple[FloatArray, float] | None:
+    """:func:`fit_sphere_cone` on the consensus of the points (RANSAC, then least squares).
+
+    A border-cut blob's free arc is not all silhouette: where something in front of the
+    sphere cuts it (the gripper's fingers in the image corners of an eye-in-hand camera), the
+    contour follows the occluder, and a least-squares cone through those points is off by
+    tens of pixels (measured: 16 px at the image corner, growing as the sphere left the
+    image). Minimal fits of three points are scored by how many points lie within
+    ``tol_px`` of their cone (the angular residual ``(d·c − cos α) / sin α`` times the focal
+    length); the best consensus is refitted by least squares. Seeded: the same points give
+    the same answer.
+
+    Args:
+        points_uv: Silhouette candidate points, shape (N, 2), px.
+        camera: Intrinsics.
+        tol_px: Inlier distance from the cone, px.
+        iterations: Number of minimal fits tried.
+        seed: Seed of the sampling.
+
+    Returns:
+        As :func:`fit_sphere_cone`, or ``None`` if no consensus of at least half the points
+        (and 8 points) determines a cone.
+    """
+    pts = np.asarray(points_uv, dtype=np.float64).reshape(-1, 2)
+    n = pts.shape[0]
+    if n < 8:
+        return None
+    rays = np.empty((n, 3))
+    rays[:, 0] = (pts[:, 0] - camera.cu) / camera.f
+    rays[:, 1] = (pts[:, 1] - camera.cv) / camera.f
+    rays[:, 2] = 1.0
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    tol = tol_px / camera.f
+    rng = np.random.default_rng(seed)
+    # all minimal fits at once, d_i · w = 1 for three points per trial (a trial that drew a
+    # point twice is singular and left out)
+    idx = rng.integers(0, n, (iterations, 3))
+    A = rays[idx]  # (iterations, 3, 3)
+    ok = np.abs(np.linalg.det(A)) > 1e-12
+    if not ok.any():
+        return None
+    w = np.linalg.solve(A[ok], np.ones((int(ok.sum()), 3, 1)))[:, :, 0]
+    nw = np.linalg.norm(w, axis=1)
+    valid = (nw > 1.0) & (w[:, 2] > 0.0)
+    if not valid.any():
+        return None
+    c = w[valid] / nw[valid, None]
+    cos_a = 1.0 / nw[valid]
+    sin_a = np.sqrt(np.maximum(1.0 - cos_a * cos_a, 1e-12))
+    inliers = np.abs(rays @ c.T - cos_a) <= tol * sin_a  # (n, trials)
+    counts = inliers.sum(axis=0)
+    j = int(np.argmax(counts))
+    best, best_count = inliers[:, j], int(counts[j])
+    if best_count < max(8, n // 2):
+        return None
+    return fit_sphere_cone(pts[best], camera)
 
 
 @dataclass
@@ -250,8 +316,9 @@ class ColorBlobDetector:
         return Detection(float(ell.u), float(ell.v), float(ell.radius_px), area, True, confidence)
 
     def _cone_ellipse(self, arc: FloatArray) -> SphereImage | None:
-        """Silhouette ellipse of the sphere whose tangent cone best fits the arc points."""
-        fit = fit_sphere_cone(arc, self.camera)
+        """Silhouette ellipse of the sphere whose tangent cone best fits the arc points
+        (robustly: points on an occluder's edge are left out)."""
+        fit = fit_sphere_cone_robust(arc, self.camera)
         if fit is None:
             return None
         c, alpha = fit

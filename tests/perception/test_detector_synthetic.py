@@ -83,6 +83,23 @@ def test_border_cut_disc_is_flagged_with_bounded_depth() -> None:
         assert det.confidence < 0.8, f"z={z}: confidence {det.confidence:.2f} for half a blob"
 
 
+@pytest.mark.parametrize("z", [0.15, 0.25])
+def test_border_cut_disc_behind_an_occluder_in_the_corner(z: float) -> None:
+    """The eye-in-hand camera sees the gripper's fingertips as dark squares in its bottom
+    corners. A sphere cut by the corner then has part of its contour along a fingertip,
+    which is no silhouette; a least-squares cone through it put the world point 68 mm off
+    (22 px) in a recorded run. The robust fit leaves those points out."""
+    rng = np.random.default_rng(3)
+    p = CAM.back_project(20.0, CAM.height - 12.0, z)  # centre near the bottom-left corner
+    img = _draw(p, rng)
+    img[CAM.height - 12 :, :10] = 20  # a fingertip in front of the sphere
+    det = ColorBlobDetector(CAM).detect(img)
+    assert det is not None and det.touches_border
+    m = measure(det, CAM, R_BALL, np.zeros(3), I3)
+    err_mm = float(np.linalg.norm(m.p_cam - p)) * 1e3
+    assert err_mm < 0.02 * z * 1e3, f"z={z} m: 3D err {err_mm:.1f} mm"
+
+
 def test_no_target_and_gates() -> None:
     rng = np.random.default_rng(0)
     grey = np.clip(120 + 8 * rng.standard_normal((240, 320, 3)), 0, 255).astype(np.uint8)
