@@ -42,8 +42,9 @@ TASK_DIM = 6
 #: the bundled arm with the `within` errors reads about 5 N down at rest), taken off every
 #: later estimate, as a force-controlled arm tares its sensor. Without it that bias plus
 #: what the errors add as the arm moves crossed the push deadband, and the admittance yielded
-#: to it: the TCP sank at up to 0.3 m/s into the table in 10 of 200 randomized episodes. A
-#: window whose mean is no smaller than the deadband is a push, not a bias, and is not tared.
+#: to it: the TCP sank at up to 0.3 m/s into the table with no push acting (in a randomized
+#: episode, after its push had ended). A window whose mean is no smaller than the deadband
+#: is a push, not a bias, and is not tared.
 TARE_WINDOW_S = (0.02, 0.1)
 
 
