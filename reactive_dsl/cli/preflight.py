@@ -12,6 +12,8 @@ import math
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -103,6 +105,23 @@ class OutDir:
     def discard(self) -> None:
         """Remove the staged folder (the run wrote nothing the user asked for)."""
         shutil.rmtree(self.staging, ignore_errors=True)
+
+
+@contextmanager
+def writing_into(staged: OutDir | None) -> Iterator[None]:
+    """A block that runs and writes into ``staged``: if it fails the staging folder goes (no
+    half-written ``--out``), and an unwritable folder is exit 2 naming ``--out``."""
+    try:
+        yield
+    except OSError as e:
+        if staged is not None:
+            staged.discard()
+            raise fail(f"cannot write --out {staged.final}: {e.strerror or e}") from None
+        raise
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
 
 
 def prepare_out(out: Path, force: bool) -> OutDir:

@@ -32,6 +32,7 @@ from reactive_dsl.cli.preflight import (
     prepare_out,
     run_inputs_or_exit,
     write_files,
+    writing_into,
 )
 from reactive_dsl.display import length
 from reactive_dsl.errors import ReactiveDSLError
@@ -102,50 +103,35 @@ def reproduce_cmd(
             perception=perception.value, duration=duration, errors=errors,
             error_scale=error_scale, calibration=None if calibration is None else str(calibration),
         )  # fmt: skip
-        try:
+        with writing_into(staged):
             code = _episodes(
                 program, src.name, cfg, episodes, seed, staged.staging, workers, staged.final
             )
-        except OSError as e:
-            staged.discard()
-            raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
-        except BaseException:
-            staged.discard()
-            raise
         if code == EXIT_BAD_INPUT:
             staged.discard()
         else:
             commit_or_exit(staged)
         raise typer.Exit(code)
     runs = {}
-    try:
-        for label, robust in (("robust", True), ("non_robust", False)):
-            cfg = RunConfig(
-                scenario=scenario, robust=robust, seed=seed, duration=duration,
-                perception=perception.value, errors=errors, error_scale=error_scale,
-                calibration=None if calibration is None else str(calibration),
-            )  # fmt: skip
-            what = "robust" if robust else "not robust"
-            with stderr.status(f"running {src.name} ({what}, scenario {scenario})..."):
-                result = run_program(program, cfg)
-            runs[label] = result
-            if staged is not None:
-                folder = staged.staging / label
-                write_files(program, cfg, result, folder, not no_video, staged.final / label)
-            if result.summary.interrupted:
-                break
-    except ReactiveDSLError as e:
-        if staged is not None:
-            staged.discard()
-        raise fail(str(e)) from None
-    except OSError as e:
-        if staged is not None:
-            staged.discard()
-        raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
-    except BaseException:
-        if staged is not None:
-            staged.discard()
-        raise
+    with writing_into(staged):
+        try:
+            for label, robust in (("robust", True), ("non_robust", False)):
+                cfg = RunConfig(
+                    scenario=scenario, robust=robust, seed=seed, duration=duration,
+                    perception=perception.value, errors=errors, error_scale=error_scale,
+                    calibration=None if calibration is None else str(calibration),
+                )  # fmt: skip
+                what = "robust" if robust else "not robust"
+                with stderr.status(f"running {src.name} ({what}, scenario {scenario})..."):
+                    result = run_program(program, cfg)
+                runs[label] = result
+                if staged is not None:
+                    folder = staged.staging / label
+                    write_files(program, cfg, result, folder, not no_video, staged.final / label)
+                if result.summary.interrupted:
+                    break
+        except ReactiveDSLError as e:
+            raise fail(str(e)) from None
     if staged is not None:
         commit_or_exit(staged)
     if any(r.summary.interrupted for r in runs.values()):

@@ -22,7 +22,7 @@ from reactive_dsl.cli.common import (
     stderr,
     stdout,
 )
-from reactive_dsl.cli.preflight import commit_or_exit, errors_or_exit, prepare_out
+from reactive_dsl.cli.preflight import commit_or_exit, errors_or_exit, prepare_out, writing_into
 
 
 def lint_clean(text: str) -> bool:
@@ -67,7 +67,7 @@ def soak_cmd(
         raise fail("--workers must be at least 1")
     errors_or_exit(None if errors == "none" else errors)
     staged = prepare_out(out, force)
-    try:
+    with writing_into(staged):
         t0 = time.perf_counter()
         model = None if errors == "none" else errors
         configs = random_episodes(n, seed, lint_clean, perception.value, model)
@@ -98,12 +98,6 @@ def soak_cmd(
              "wall_time_s": round(time.perf_counter() - t0, 1)}
         )  # fmt: skip
         write_json(staged.staging / "soak.json", metrics)
-    except OSError as e:
-        staged.discard()
-        raise fail(f"cannot write --out {out}: {e.strerror or e}") from None
-    except BaseException:
-        staged.discard()
-        raise
     commit_or_exit(staged)
     stdout.print(soak_table(metrics))
     stdout.print(Text(f"wrote {out / 'soak.json'} and {out / 'episodes.jsonl'}"))

@@ -284,3 +284,25 @@ def test_hostile_options_are_exit_2(args: list[str], tmp_path: Path, monkeypatch
     res = runner.invoke(app, args)
     assert res.exit_code == 2, (args, res.output)
     _no_traceback(res)
+
+
+def test_a_failed_write_leaves_no_half_written_out(tmp_path: Path) -> None:
+    """What run, reproduce and soak wrap their writing in: a full disk is exit 2 naming
+    --out, any other failure is re-raised; either way the staging folder is gone."""
+    import typer
+
+    from reactive_dsl.cli.preflight import prepare_out, writing_into
+
+    staged = prepare_out(tmp_path / "out", force=False)
+    with pytest.raises(typer.Exit) as info, writing_into(staged):
+        (staged.staging / "summary.json").write_text("{")
+        raise OSError(errno.ENOSPC, "No space left on device")
+    assert info.value.exit_code == 2 and not staged.staging.exists()
+    staged = prepare_out(tmp_path / "out", force=False)
+    with pytest.raises(KeyboardInterrupt), writing_into(staged):
+        raise KeyboardInterrupt
+    assert not staged.staging.exists()
+    staged = prepare_out(tmp_path / "out", force=False)
+    with writing_into(staged):
+        (staged.staging / "summary.json").write_text("{}")
+    assert (staged.staging / "summary.json").exists()  # kept for the commit
