@@ -78,10 +78,13 @@ class _StepLoop:
     ) -> None:
         from reactive_dsl.compile import CompileOptions
         from reactive_dsl.runtime import Interpreter, Measurements
+        from reactive_dsl.runtime.run import support_of
         from reactive_dsl.sim import Sim, load_scenario
 
         self.sim = Sim(scenario=None if scenario is None else load_scenario(scenario))
-        self.ctrl = Interpreter(parse(program), robot, CompileOptions(backend=backend, jit=jit))
+        # the rows a run has, the scene's table included
+        opts = CompileOptions(backend=backend, jit=jit, support=support_of(self.sim, robot))
+        self.ctrl = Interpreter(parse(program), robot, opts)
         self.meas = self.sim.reset()
         m = self.m = Measurements()
         m.target_position = self.sim.body_position("orange")

@@ -267,6 +267,7 @@ def explain_cmd(
     """
     from reactive_dsl.compile import CompileOptions, compile_program
     from reactive_dsl.report.explain import explain_cycle, explain_program, trace_matches
+    from reactive_dsl.runtime.run import scene_support
 
     if (trace is None) != (cycle is None):
         raise _fail("--trace DIR and --cycle K go together")
@@ -295,7 +296,11 @@ def explain_cmd(
     choice = robot_or_exit(robot, tcp, elbow, camera)
     lint_blocks(src, program, choice, ignore_lint=True)  # names the scene does not have
     try:
-        tc = compile_program(program, choice.robot, CompileOptions(robust=robust))
+        # the rows a run in the robot's scene has (its table included, unless the trace's
+        # run left it out)
+        table = data is None or any(str(n).startswith("support") for n in data["row_names"])
+        support = scene_support(choice) if table else None
+        tc = compile_program(program, choice.robot, CompileOptions(robust=robust, support=support))
     except ReactiveDSLError as e:
         raise _fail(str(e)) from None
     if data is None:

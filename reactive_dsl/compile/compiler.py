@@ -19,6 +19,7 @@ from reactive_dsl.compile.families import (
     TorqueLimits,
     WallConstraint,
 )
+from reactive_dsl.compile.families.support import SupportConstraint, SupportSurface
 from reactive_dsl.control.qp import QPSpec, TwoStageQP
 from reactive_dsl.errors import CompileError
 from reactive_dsl.language import defaults
@@ -54,6 +55,8 @@ class CompileOptions:
         jit: compile the controller's CasADi functions to machine code: ``"auto"``, ``"on"``
             or ``"off"`` (:mod:`reactive_dsl.control.jit`); None reads ``RTASK_JIT``.
         calibrated: robust boxes measured by ``rtask calibrate`` (see the attribute).
+        support: the table under the hand (:class:`SupportSurface`, from the scene), or None
+            for no such row (the embedding API without a scene).
     """
 
     Ts: float = 0.004
@@ -64,6 +67,7 @@ class CompileOptions:
     #: Calibrated robust boxes (``rtask calibrate``), ``((key, value), ...)`` with keys of
     #: :class:`RobustErrors`; used for a ``robust`` written without numbers.
     calibrated: tuple[tuple[str, float], ...] | None = None
+    support: SupportSurface | None = None
 
 
 @dataclass(frozen=True)
@@ -110,6 +114,8 @@ class TaskController:
     compliance: tuple[float, float] | None
     keep_visible: KeepVisibleConstraint | None
     walls: list[WallConstraint] = field(default_factory=list)
+    #: The scene's table as a row (:mod:`reactive_dsl.compile.families.support`), or None.
+    support: SupportConstraint | None = None
 
 
 def _span_text(program: Any, span: Any) -> str:
@@ -212,6 +218,25 @@ def compile_program(
             )
             walls.append(wall)
     families += walls
+    support = None
+    if opts.support is not None:
+        sup = opts.support
+        level = sup.top_z + sup.clearance
+        support = SupportConstraint(
+            f"support z>={level:.3f} [hand]",
+            None,
+            "",
+            False,
+            "(17)-(24), (8i)",
+            axis="z",
+            sign=1.0,
+            value=level,
+            body="tcp",
+            accel_max=accel,
+            points=tuple(tuple(float(c) for c in o) for o in sup.points),
+            top_z=sup.top_z,
+        )
+        families.append(support)
     kv = None
     if ins.keep_visible is not None:
         if robot.camera is None:
@@ -269,4 +294,5 @@ def compile_program(
         compliance=compliance,
         keep_visible=kv,
         walls=walls,
+        support=support,
     )

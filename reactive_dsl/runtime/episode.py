@@ -268,14 +268,10 @@ class EpisodeRunner:
             cfg.arm = choice.arm  # the described plant (published actuators as servos)
         if "eye_camera" not in config.options:
             cfg.eye_camera = choice.frames.get("camera") or "camera"
-        opts = compile_options(cfg)
         robot_key = (
             config.robot,
             tuple(sorted(config.frames.items())),
             config.options.get("calibration"),
-        )
-        interp = self._interpreters.get_or(
-            (config.program, robot_key, opts), lambda: Interpreter(program, choice.robot, opts)
         )
         scenario = self._scenario(config)
         sim_key = (
@@ -287,13 +283,17 @@ class EpisodeRunner:
             tuple(sorted(cfg.placements.items())),
         )
         sim = self._sims.get_or(sim_key, lambda: make_sim(cfg, scenario))
-        sim.set_scenario(scenario)
-        sim.seed = cfg.seed
-        sim.set_errors(error_spec(cfg, scenario), cfg.seed)  # the world this seed draws
         if cfg.q0 is not None and (
             len(cfg.q0) != sim.n or not all(math.isfinite(float(v)) for v in cfg.q0)
         ):  # a bad start pose is the config's error, found before the run
             raise ValueError(f"q0 must be {sim.n} finite joint positions, got {list(cfg.q0)}")
+        opts = compile_options(cfg, sim, choice.robot)  # the scene's table: from the sim
+        interp = self._interpreters.get_or(
+            (config.program, robot_key, opts), lambda: Interpreter(program, choice.robot, opts)
+        )
+        sim.set_scenario(scenario)
+        sim.seed = cfg.seed
+        sim.set_errors(error_spec(cfg, scenario), cfg.seed)  # the world this seed draws
         return interp, sim, cfg
 
     def run(self, config: EpisodeConfig) -> EpisodeResult:

@@ -59,6 +59,9 @@ class RunConfig:
     #: What ``robot.plant.describe`` made of a user's robot file (its plant is simulated);
     #: None for the bundled scene (or ``scene``).
     arm: Any = None
+    #: Keep the hand's lowest point above the scene's table (a row the scene adds, see
+    #: :mod:`reactive_dsl.compile.families.support`); False leaves the table to the physics.
+    support: bool = True
 
 
 @dataclass
@@ -112,22 +115,48 @@ def run_program(
         apply_calibrated_friction(robot, cfg.calibration)
     if sim is None:
         sim = make_sim(cfg, load_scenario(cfg.scenario))
-    interp = Interpreter(program, robot, compile_options(cfg))
+    interp = Interpreter(program, robot, compile_options(cfg, sim, robot))
     return simulate(interp, sim, cfg, progress=progress, on_cycle=on_cycle)
 
 
-def compile_options(cfg: RunConfig) -> CompileOptions:
-    """The compile options a run's config implies (with a calibration's robust boxes)."""
+def compile_options(cfg: RunConfig, sim: Any = None, robot: Any = None) -> CompileOptions:
+    """The compile options a run's config implies (with a calibration's robust boxes, and
+    with ``sim`` and ``robot`` the scene's table under the hand unless ``cfg.support`` is
+    off)."""
     calibrated = None
     if cfg.calibration is not None:
         from reactive_dsl.runtime.calibration import load_calibration
 
         boxes = load_calibration(Path(cfg.calibration), 0, check_friction=False).boxes
         calibrated = tuple(sorted(boxes.items())) or None
+    support = None
+    if cfg.support and sim is not None and robot is not None:
+        support = support_of(sim, robot, cfg.q0)
     return CompileOptions(
         backend=cfg.backend, robust=cfg.robust, second_stage=cfg.second_stage,
-        calibrated=calibrated,
+        calibrated=calibrated, support=support,
     )  # fmt: skip
+
+
+def support_of(sim: Any, robot: Any, q0: Any = None) -> Any:
+    """The table under ``robot``'s hand in ``sim``'s scene at the start pose, as the compiler's
+    :class:`~reactive_dsl.compile.families.support.SupportSurface` (None: no table)."""
+    from reactive_dsl.compile.families.support import SupportSurface
+    from reactive_dsl.robot.plant import TCP
+
+    found = sim.support_surface(robot.frame_source(TCP), q0)
+    return None if found is None else SupportSurface(found.top_z, found.points)
+
+
+def scene_support(choice: Any) -> Any:
+    """:func:`support_of` for a robot choice (``robot.choice``) in its own scene: what a run of
+    it compiles with (``rtask explain`` shows the same rows)."""
+    from reactive_dsl.sim import load_scenario
+
+    cfg = RunConfig(perception="truth")
+    if not choice.bundled:
+        cfg.scene, cfg.arm = str(choice.scene), choice.arm
+    return support_of(make_sim(cfg, load_scenario("nominal")), choice.robot)
 
 
 def make_sim(cfg: RunConfig, scenario: Any) -> Any:

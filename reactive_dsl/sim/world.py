@@ -439,6 +439,27 @@ class Sim:
         np.take(self.data.qpos, self._qadr, out=q_out)
         np.take(self.data.qvel, self._dofadr, out=dq_out)
 
+    def support_surface(self, tcp: str, q0: ArrayLike | None = None) -> Any:
+        """The table under the hand at the start pose (``q0``, default the scene's), with the
+        hand's geometry (:class:`~reactive_dsl.sim.support.SceneSupport`); None if the scene
+        has no fixed surface below the hand.
+
+        Read from a scratch copy of the scene's state, so the simulation is not disturbed.
+        Geometry is what the scene file says: the error model scales masses, not shapes.
+        """
+        from reactive_dsl.sim.support import support_surface
+
+        mj, m = self._mj, self.model
+        saved = mj.MjData(m)
+        mj.mj_copyData(saved, m, self.data)
+        k, pushing = self._k, self._pushing
+        try:
+            self.reset(q0)
+            return support_surface(mj, m, self.data, tcp, self._geom_role == 2)
+        finally:
+            mj.mj_copyData(self.data, m, saved)
+            self._k, self._pushing = k, pushing
+
     # ------------------------------------------------------------------ ground truth
     def site_position(self, name: str) -> FloatArray:
         """World position of site ``name``, ``(3,)``, m (a copy)."""

@@ -80,11 +80,21 @@ def test_image_loss_is_reported_apart_from_a_reached_task() -> None:
 
 
 def test_touching_the_table_is_counted(tmp_path: Path) -> None:
-    """A compliant arm shoved down yields onto the table: those cycles are counted (the
-    table's reaction is no term of the controller's, see docs/reproduction.md)."""
+    """Without the table row a compliant arm shoved down yields onto the table: those cycles
+    are counted (the table's reaction is no term of the controller's)."""
     sc = _shove(tmp_path, 0.0, down=60.0, start=1.0, length=1.0)  # from 10 cm above it
-    s = run_program(_program(), RunConfig(scenario=sc, perception="truth", duration=2.5)).summary
+    cfg = RunConfig(scenario=sc, perception="truth", duration=2.5, support=False)
+    s = run_program(_program(), cfg).summary
     assert s.scene_contact_cycles > 0
+
+
+def test_the_table_row_keeps_the_shoved_hand_off_the_table(tmp_path: Path) -> None:
+    """The same shove with the scene's table as a row (the default): the hand is braked above
+    it (compile/families/support.py)."""
+    sc = _shove(tmp_path, 0.0, down=60.0, start=1.0, length=1.0)
+    res = run_program(_program(), RunConfig(scenario=sc, perception="truth", duration=2.5))
+    assert res.interpreter.tc.support is not None
+    assert res.summary.scene_contact_cycles == 0
 
 
 def test_an_exact_world_counts_nothing() -> None:
