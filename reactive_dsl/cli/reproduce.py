@@ -242,6 +242,7 @@ def stats_table(stats: dict) -> Table:
                        ("runs_joint_violation", "runs beyond a joint limit"),
                        ("runs_torque_saturated", "runs with a servo saturated"),
                        ("runs_scene_contact", "runs touching the table/floor"),
+                       ("runs_object_contact", "runs touching an object"),
                        ("qp_relaxed_cycles", "QP relaxed cycles")):  # fmt: skip
         rows.append((label, str(r[key]), str(n[key])))
     rows.append(("worst wall margin", mm(r["worst_wall_margin_m"]), mm(n["worst_wall_margin_m"])))

@@ -102,6 +102,7 @@ def record(draw: EpisodeDraw, summary: dict[str, Any]) -> dict[str, Any]:
         "torque_limit_violations": int(summary["torque_limit_violations"]),
         "torque_saturated_cycles": int(summary["torque_saturated_cycles"]),
         "scene_contact_cycles": int(summary.get("scene_contact_cycles", 0)),
+        "object_contact_cycles": int(summary.get("object_contact_cycles", 0)),
         "qp_relaxed_cycles": int(summary["qp_infeasible_cycles"]),
         "max_push_N": float(summary["max_push_N"]),
     }
@@ -128,6 +129,11 @@ def aggregate(records: list[dict[str, Any]]) -> dict[str, Any]:
         "runs_scene_contact": sum(r["scene_contact_cycles"] > 0 for r in records),
         "runs_wall_crossed_with_contact": sum(
             r["wall_crossed"] and r["scene_contact_cycles"] > 0 for r in records
+        ),
+        "runs_object_contact": sum(r.get("object_contact_cycles", 0) > 0 for r in records),
+        "runs_target_outside_with_object_contact": sum(
+            r["frames_target_outside"] > 0 and r.get("object_contact_cycles", 0) > 0
+            for r in records
         ),
         "qp_relaxed_cycles": sum(r["qp_relaxed_cycles"] for r in records),
         "outcomes": {o: sum(r["outcome"] == o for r in records) for o in

@@ -311,6 +311,7 @@ def simulate(
             cols["torque_excess"][k] = getattr(sim, "torque_excess", -np.inf)
             cols["torque_saturated"][k] = getattr(sim, "torque_saturated", False)
             cols["scene_contact"][k] = getattr(sim, "scene_contact", False)
+            cols["object_contact"][k] = getattr(sim, "object_contact", False)
     except KeyboardInterrupt:  # SIGINT: stop, and summarise what ran
         interrupted = True
     wall_time = time.perf_counter() - wall_time
@@ -359,6 +360,7 @@ def summarise(
     torque_viol = int(np.count_nonzero(trace["torque_excess"] > TORQUE_TOL))
     torque_sat = int(np.count_nonzero(trace["torque_saturated"]))
     contact = int(np.count_nonzero(trace["scene_contact"]))
+    touched = int(np.count_nonzero(trace["object_contact"]))
     wm = trace["wall_margin"]
     wall_min = float(wm.min()) if wm.size else None
     # visibility is judged while `keep_visible` is in force (for `grasp`: until the pre-grasp
@@ -424,6 +426,7 @@ def summarise(
         torque_limit_violations=torque_viol,
         torque_saturated_cycles=torque_sat,
         scene_contact_cycles=contact,
+        object_contact_cycles=touched,
         max_push_N=float(sim.max_push_N),
         message=message,
         rtask_version=__version__,

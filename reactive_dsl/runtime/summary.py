@@ -107,6 +107,10 @@ class Summary(BaseModel):
     #: (table, floor); a free object such as the target does not count. No controller term
     #: models such a contact: its reaction enters the observer as if it were a push.
     scene_contact_cycles: int = 0
+    #: Cycles that ended with the moving arm touching a free object (the target, another
+    #: object). A `grasp` touches its target by design; a `reach` never should: a push that
+    #: knocks the target sets it moving, which no row models.
+    object_contact_cycles: int = 0
     #: The target's true projection left the image while `keep_visible` was in force, whatever
     #: the task's outcome (a short loss is bridged by the perception grace period).
     target_left_image: bool = False

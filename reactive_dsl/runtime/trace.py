@@ -57,6 +57,7 @@ class Trace:
             "torque_excess": np.full(c, -np.inf),  # max |demanded| - tau_max, N m
             "torque_saturated": np.zeros(c, dtype=bool),  # a servo was clipped
             "scene_contact": np.zeros(c, dtype=bool),  # the arm touched the fixed scene
+            "object_contact": np.zeros(c, dtype=bool),  # the arm touched a free object
         }
 
     def __getitem__(self, name: str) -> np.ndarray:

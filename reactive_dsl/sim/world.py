@@ -208,6 +208,9 @@ class Sim:
         #: Some arm link, the hand or a finger touched the fixed scene (table, floor; not a
         #: free object such as the target) at the end of the last step.
         self.scene_contact = False
+        #: Some arm link, the hand or a finger touched a free object (the target or another
+        #: body on its own joints) at the end of the last step.
+        self.object_contact = False
         self._geom_role = _geom_roles(m, servos.joints)
         self._nominal = ErrorModel.plant_parameters(m)
         self.errors: ErrorModel | None = None
@@ -343,7 +346,7 @@ class Sim:
         if self.errors is not None:
             self.errors.reset()
         self.torque_excess, self.torque_saturated = -math.inf, False
-        self.scene_contact = False
+        self.scene_contact = self.object_contact = False
         self._eye.reset()
         self._object_rest_z = {
             name: float(d.xpos[b, 2]) for name, b in self._names[mj.mjtObj.mjOBJ_BODY].items()
@@ -404,10 +407,12 @@ class Sim:
         self.torque_excess = excess
         self.torque_saturated = excess >= -1e-9 * float(self.tau_max.min())
         if d.ncon:
-            roles = self._geom_role[d.contact.geom]  # (ncon, 2): 1 robot, 2 fixed scene
-            self.scene_contact = bool(np.any(roles[:, 0] * roles[:, 1] == 2))
+            roles = self._geom_role[d.contact.geom]  # (ncon, 2): 1 arm, 2 scene, 3 object
+            touch = roles[:, 0] * roles[:, 1]
+            self.scene_contact = bool(np.any(touch == 2))
+            self.object_contact = bool(np.any(touch == 3))
         else:
-            self.scene_contact = False
+            self.scene_contact = self.object_contact = False
         self._k += 1
         if d.time < self.t - 1e-6:  # MuJoCo resets the data when the accelerations blow up
             raise TaskRuntimeError(
@@ -572,8 +577,9 @@ class Sim:
 
 def _geom_roles(m: Any, joints: list[int]) -> np.ndarray:
     """Per geom: 1 for the moving arm (the subtree of its first joint: links, hand, fingers),
-    2 for the fixed scene (the world and bodies welded to it), 0 for the base the arm stands
-    on (it touches its mount by design) and for free bodies (the target, other objects)."""
+    2 for the fixed scene (the world and bodies welded to it), 3 for bodies that move on their
+    own joints (the target, other objects) and 0 for the base the arm stands on (it touches
+    its mount by design). A contact's product of roles is 2 for arm-scene, 3 for arm-object."""
     from reactive_dsl.sim.errors import arm_bodies
 
     role = np.full(m.nbody, 2, dtype=np.int64)
@@ -586,7 +592,7 @@ def _geom_roles(m: Any, joints: list[int]) -> np.ndarray:
         c = b
         while c > 0 and role[c] == 2:
             if m.body_jntnum[c] > 0:
-                role[b] = 0
+                role[b] = 3
                 break
             c = int(m.body_parentid[c])
     return role[m.geom_bodyid]

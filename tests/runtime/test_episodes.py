@@ -46,17 +46,18 @@ def test_aggregate_counts() -> None:
             "wall_min_margin_m": 0.002, "wall_crossed": False, "wall_relaxed_cycles": 0,
             "joint_limit_violations": 0, "torque_limit_violations": 0,
             "torque_saturated_cycles": 0, "qp_relaxed_cycles": 0,
-            "scene_contact_cycles": 0}  # fmt: skip
+            "scene_contact_cycles": 0, "object_contact_cycles": 0}  # fmt: skip
     bad = base | {"success": False, "outcome": "lost_target", "frames_target_outside": 40,
                   "wall_min_margin_m": -0.004, "wall_crossed": True,
                   "torque_saturated_cycles": 3, "qp_relaxed_cycles": 7,
-                  "scene_contact_cycles": 12}  # fmt: skip
+                  "scene_contact_cycles": 12, "object_contact_cycles": 5}  # fmt: skip
     s = aggregate([base, base, bad])
     assert s["episodes"] == 3 and s["success_rate"] == pytest.approx(2 / 3)
     assert s["runs_target_outside"] == 1 and s["cycles_target_outside"] == 40
     assert s["runs_wall_crossed"] == 1 and s["worst_wall_margin_m"] == -0.004
     assert s["runs_torque_saturated"] == 1 and s["qp_relaxed_cycles"] == 7
     assert s["runs_scene_contact"] == 1 and s["runs_wall_crossed_with_contact"] == 1
+    assert s["runs_object_contact"] == 1 and s["runs_target_outside_with_object_contact"] == 1
 
 
 def test_reproduce_episodes_writes_stats(tmp_path: Path) -> None:

@@ -97,9 +97,18 @@ def test_the_table_row_keeps_the_shoved_hand_off_the_table(tmp_path: Path) -> No
     assert res.summary.scene_contact_cycles == 0
 
 
+def test_touching_an_object_is_counted() -> None:
+    """A point target inside the orange: the hand runs into it (a reach should not)."""
+    prog, diags = check("reach [0.4, 0.3, 0.03]", "into_orange.task")
+    assert prog is not None, diags
+    s = run_program(prog, RunConfig(scenario="nominal", perception="truth", duration=3.0)).summary
+    assert s.object_contact_cycles > 0 and s.scene_contact_cycles == 0
+
+
 def test_an_exact_world_counts_nothing() -> None:
     s = run_program(_program(), RunConfig(scenario="nominal", perception="truth")).summary
     assert s.success
     assert s.torque_limit_violations == s.torque_saturated_cycles == s.scene_contact_cycles == 0
+    assert s.object_contact_cycles == 0
     assert not s.wall_crossed and s.wall_relaxed_cycles == 0 and not s.target_left_image
     assert s.errors == {}
