@@ -182,7 +182,11 @@ _PLANT_FIELDS = ("body_mass", "body_inertia", "dof_damping", "dof_frictionloss",
 
 def arm_bodies(model: Any, joints: list[int]) -> np.ndarray:
     """Body ids of the arm: the subtree of its first joint's body (links, hand, fingers)."""
-    root = int(model.jnt_bodyid[joints[0]])
+    return subtree(model, int(model.jnt_bodyid[joints[0]]))
+
+
+def subtree(model: Any, root: int) -> np.ndarray:
+    """Body ids of ``root`` and every body below it."""
     out = []
     for b in range(model.nbody):
         c = b

@@ -15,6 +15,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from reactive_dsl.sim.errors import subtree
+
 _SIGNS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
 
 
@@ -41,17 +43,6 @@ def frame_pose(mujoco: Any, m: Any, d: Any, name: str) -> tuple[int, np.ndarray,
     raise KeyError(f"the scene has no site, body or camera '{name}'")
 
 
-def _subtree(m: Any, root: int) -> set[int]:
-    out = set()
-    for b in range(m.nbody):
-        c = b
-        while c > 0 and c != root:
-            c = int(m.body_parentid[c])
-        if c == root:
-            out.add(b)
-    return out
-
-
 def _collidable(m: Any, g: int) -> bool:
     return bool(m.geom_contype[g] or m.geom_conaffinity[g])
 
@@ -68,7 +59,7 @@ def hand_points(mujoco: Any, m: Any, d: Any, tcp: str) -> tuple[np.ndarray, floa
     """Corners of the collidable geoms on the TCP's body and below it, in the TCP frame
     ``(k, 3)``, and the lowest world z among them in the current state."""
     body, p, R = frame_pose(mujoco, m, d, tcp)
-    bodies = _subtree(m, body)
+    bodies = {int(b) for b in subtree(m, body)}
     pts = [
         geom_corners(m, d, g)
         for g in range(m.ngeom)
