@@ -30,7 +30,7 @@ import ctypes
 import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -278,6 +278,15 @@ class _Bound:
         """Bind (or allocate and bind) output ``i``; returns the bound flat array."""
         return self._bind("res", i, arr, self.fn.sparsity_out(i).nnz())
 
+    def renew(self, fn: ca.Function) -> None:
+        """Swap in ``fn`` (a new instance of the same Function) with a new buffer, the same
+        arrays bound: a solver built anew starts cold, with no memory of earlier calls."""
+        self.fn = fn
+        self.buf, self.trigger = fn.buffer()
+        for (kind, i), arr in self.arrays.items():
+            if arr.size:
+                (self.buf.set_arg if kind == "arg" else self.buf.set_res)(i, memoryview(arr))
+
     def _bind(self, kind: str, i: int, arr: np.ndarray | None, nnz: int) -> np.ndarray:
         if arr is None:
             arr = np.zeros(nnz)
@@ -475,6 +484,8 @@ class TwoStageQP:
 
         # Parameters: the caller writes here; bound as input 0 of every data Function.
         self.p = np.zeros(n_p)
+        #: Each solver's bound Function and how to build it anew (for :meth:`reset`).
+        self._solvers: list[tuple[_Bound, Callable[[], ca.Function]]] = []
 
         # ---- stage-1 data and solver --------------------------------------------------
         self._d1 = _Bound(fns["qp_data"])
@@ -518,11 +529,16 @@ class TwoStageQP:
         sp = {"h": ca.Sparsity.dense(nz, nz), "a": ca.Sparsity.dense(m, nz)}
         extra = self._extra_opts if backend == self.backend else {}
         opts = {**_BACKEND_OPTIONS[backend], **extra, "error_on_fail": True}
+
+        def build() -> ca.Function:
+            return ca.conic(name, backend, sp, opts)
+
         try:
             with _quiet_fd1():  # qpOASES prints a banner when its memory is created
-                bound = _Bound(ca.conic(name, backend, sp, opts))
+                bound = _Bound(build())
         except RuntimeError as e:
             raise SolverError(f"cannot create QP backend {backend!r}: {e}") from e
+        self._solvers.append((bound, build))
         for i, arr in enumerate(inputs):
             bound.arg(i, arr)
         x = bound.res(0)
@@ -617,6 +633,13 @@ class TwoStageQP:
         res.t_data_ns = res.t_stage1_ns = res.t_stage2_ns = 0
         self._u[:] = 0.0
         self._slack[:] = 0.0
+        # qpOASES (through CasADi) hot-starts every call after the first from the working set
+        # it kept: a run after another began where that one ended, and 11 of 400 randomized
+        # episodes changed outcome with the order a worker ran them in. New solver objects
+        # start cold, so a run depends only on its own inputs.
+        with _quiet_fd1():
+            for bound, build in self._solvers:
+                bound.renew(build())
 
     # -- per cycle ---------------------------------------------------------------------
 

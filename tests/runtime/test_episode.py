@@ -195,3 +195,23 @@ def test_a_reused_simulator_draws_each_episodes_own_errors() -> None:
     _, sim, _ = runner.setup(a)
     assert not np.array_equal(masses_b, sim.model.body_mass)
     assert np.any(fresh["q"] != fresh["q_true"])  # the encoders carry their errors
+
+
+def test_an_episode_after_a_relaxed_one_runs_as_a_fresh_one() -> None:
+    """The relaxed stage's qpOASES hot-starts from its last working set: without new solver
+    objects at reset, randomized episode 4 of seed 2026 took another course after episode 2
+    had relaxed the QP (first difference 7e-12 in u at cycle 212; a different outcome)."""
+    from reactive_dsl.runtime.episodes import draw_episodes, episode_configs
+
+    text = (Path(__file__).resolve().parents[2] / "programs" / "case_study.task").read_text()
+    draws = draw_episodes(5, 2026)
+    first, then = episode_configs(text, "case_study", [draws[2], draws[4]], "truth", None,
+                                  {"errors": "within"})[::2]  # fmt: skip
+    fresh = simulate(*EpisodeRunner().setup(then)).trace
+    runner = EpisodeRunner()
+    before = simulate(*runner.setup(first))
+    assert before.summary.qp_infeasible_cycles > 0  # the relaxed stage (qpOASES) ran
+    reused = simulate(*runner.setup(then)).trace
+    assert reused.k == fresh.k
+    for name in ("u", "q", "tau_ff", "slack"):
+        assert np.array_equal(reused[name], fresh[name], equal_nan=True), name
