@@ -68,6 +68,19 @@ def test_the_run_table_shows_a_crossing_in_micrometres_and_names_the_run() -> No
     assert "`task velocity [tcp]` at built-in, 3 cycles" in text
 
 
+def test_the_run_table_says_when_the_arm_touched_something() -> None:
+    from rich.console import Console
+
+    def text(**kw) -> str:
+        console = Console(width=120, record=True)
+        console.print(outcome_table(_summary(**kw)))
+        return console.export_text()
+
+    assert "contact" not in text()
+    shown = text(scene_contact_cycles=4, object_contact_cycles=9)
+    assert "arm on the table/floor in 4 cycles, on an object in 9" in shown
+
+
 def test_explain_wraps_between_words_at_80_columns() -> None:
     runner = CliRunner()
     res = runner.invoke(app, ["explain", "example:case_study"], env={"COLUMNS": "80"})

@@ -93,6 +93,16 @@ def outcome_table(summary) -> Table:
     t.add_row("torque saturated cycles", str(summary.torque_saturated_cycles))
     if summary.target_left_image:
         t.add_row("target left the image", Text("yes", style="red"))
+    if summary.scene_contact_cycles or summary.object_contact_cycles:
+        # shown only when it happened: no row models either contact's reaction
+        t.add_row(
+            "contact",
+            Text(
+                f"arm on the table/floor in {summary.scene_contact_cycles} cycles, "
+                f"on an object in {summary.object_contact_cycles}",
+                style="yellow",
+            ),
+        )
     if summary.wall_crossed or summary.wall_relaxed_cycles:
         t.add_row(
             "wall",
