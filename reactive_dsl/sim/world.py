@@ -319,25 +319,7 @@ class Sim:
             The measurement at ``t = 0``.
         """
         mj, m, d = self._mj, self.model, self.data
-        if self.arm is not None:  # the described start: its keyframe, its home pose
-            key = self.arm.key_id
-            if q0 is None:
-                q0 = self.arm.q_home
-        else:
-            key = mj.mj_name2id(m, mj.mjtObj.mjOBJ_KEY, "home")
-        if key >= 0:
-            mj.mj_resetDataKeyframe(m, d, key)
-        else:
-            mj.mj_resetData(m, d)
-        for adr, pos in self._placements:
-            d.qpos[adr : adr + 3] = pos
-        if q0 is not None:
-            q0 = np.asarray(q0, dtype=float)
-            if q0.shape != (self.n,) or not np.all(np.isfinite(q0)):
-                raise ValueError(f"q0 must be {self.n} finite joint positions, got {q0!r}")
-            d.qpos[self._qadr] = q0
-        d.qvel[:] = 0.0
-        mj.mj_forward(m, d)
+        self._to_start(d, q0)
         self._servos.hold(d)
         mj.mj_forward(m, d)
         self._k = 0
@@ -449,21 +431,38 @@ class Sim:
         hand's geometry (:class:`~reactive_dsl.sim.support.SceneSupport`); None if the scene
         has no fixed surface below the hand.
 
-        Read from a scratch copy of the scene's state, so the simulation is not disturbed.
+        Read from a scratch state in the start pose, so the simulation is not touched.
         Geometry is what the scene file says: the error model scales masses, not shapes.
         """
         from reactive_dsl.sim.support import support_surface
 
+        d = self._mj.MjData(self.model)
+        self._to_start(d, q0)
+        return support_surface(self._mj, self.model, d, tcp, self._geom_role == 2)
+
+    def _to_start(self, d: Any, q0: ArrayLike | None) -> None:
+        """Put the data ``d`` in the start pose, at rest, kinematics computed: keyframe
+        ``home`` (with an ``arm``, its keyframe and ``q_home``), the placements, ``q0``."""
         mj, m = self._mj, self.model
-        saved = mj.MjData(m)
-        mj.mj_copyData(saved, m, self.data)
-        k, pushing = self._k, self._pushing
-        try:
-            self.reset(q0)
-            return support_surface(mj, m, self.data, tcp, self._geom_role == 2)
-        finally:
-            mj.mj_copyData(self.data, m, saved)
-            self._k, self._pushing = k, pushing
+        if self.arm is not None:  # the described start: its keyframe, its home pose
+            key = self.arm.key_id
+            if q0 is None:
+                q0 = self.arm.q_home
+        else:
+            key = mj.mj_name2id(m, mj.mjtObj.mjOBJ_KEY, "home")
+        if key >= 0:
+            mj.mj_resetDataKeyframe(m, d, key)
+        else:
+            mj.mj_resetData(m, d)
+        for adr, pos in self._placements:
+            d.qpos[adr : adr + 3] = pos
+        if q0 is not None:
+            q0 = np.asarray(q0, dtype=float)
+            if q0.shape != (self.n,) or not np.all(np.isfinite(q0)):
+                raise ValueError(f"q0 must be {self.n} finite joint positions, got {q0!r}")
+            d.qpos[self._qadr] = q0
+        d.qvel[:] = 0.0
+        mj.mj_forward(m, d)
 
     # ------------------------------------------------------------------ ground truth
     def site_position(self, name: str) -> FloatArray:

@@ -149,3 +149,23 @@ def test_the_lowest_point_is_mujocos_lowest_hand_corner(found) -> None:
         truth = min(geom_corners(m, d, g)[:, 2].min() for g in geoms)
         z = float(f(_params(robot, ctx, q, np.zeros(robot.n)))[0])
         assert z == pytest.approx(truth, abs=1e-6)
+
+
+def test_reading_the_table_leaves_a_running_simulation_alone() -> None:
+    sim = Sim(seed=4, q_noise_std=1e-4)  # its noise stream must go on, too
+    meas = sim.reset()
+    for _ in range(20):
+        meas = sim.step(meas.q + 0.01, meas.dq, np.zeros(sim.n), 0.0)
+    qpos, t = sim.data.qpos.copy(), sim.t
+    after = Sim(seed=4, q_noise_std=1e-4)
+    m2 = after.reset()
+    for _ in range(20):
+        m2 = after.step(m2.q + 0.01, m2.dq, np.zeros(after.n), 0.0)
+    assert sim.support_surface("tcp") is not None
+    nxt, ref = (
+        sim.step(meas.q, meas.dq, np.zeros(sim.n), 0.0),
+        after.step(m2.q, m2.dq, np.zeros(sim.n), 0.0),
+    )
+    assert sim.t == after.t == t + sim.dt
+    assert np.array_equal(nxt.q, ref.q) and np.array_equal(sim.data.qpos, after.data.qpos)
+    assert not np.array_equal(qpos, sim.data.qpos)  # it moved on from where it was
