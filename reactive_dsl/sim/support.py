@@ -81,7 +81,7 @@ def surface_top(mujoco: Any, m: Any, d: Any, g: int) -> float | None:
 
 
 def support_surface(
-    mujoco: Any, m: Any, d: Any, tcp: str, fixed: np.ndarray, clearance: float = 0.0
+    mujoco: Any, m: Any, d: Any, tcp: str, fixed: np.ndarray
 ) -> SceneSupport | None:
     """The table under the hand in the scene's current state (its start pose), or None.
 
@@ -90,7 +90,6 @@ def support_surface(
         tcp: The scene's name of the TCP frame (a site, body or camera).
         fixed: Per geom, True for the fixed scene (the world and bodies welded to it, not the
             arm's base or free objects).
-        clearance: A surface counts only if the hand's lowest point is this far above it, m.
 
     Returns:
         The highest collidable fixed surface whose top is below the hand's lowest point, with
@@ -102,15 +101,9 @@ def support_surface(
         if not fixed[g] or not _collidable(m, g):
             continue
         top = surface_top(mujoco, m, d, g)
-        if top is not None and top < lowest - clearance and (best is None or top > best):
+        if top is not None and top < lowest and (best is None or top > best):
             best = top
     if best is None:
         return None
-    pts = tuple(tuple(float(c) for c in np.round(o, 6)) for o in _unique(points))
+    pts = tuple(tuple(float(c) for c in o) for o in np.unique(np.round(points, 6), axis=0))
     return SceneSupport(top_z=float(best), points=pts)
-
-
-def _unique(points: np.ndarray) -> np.ndarray:
-    if len(points) == 0:
-        return points
-    return np.unique(np.round(points, 6), axis=0)
