@@ -19,7 +19,11 @@ from reactive_dsl.compile.families import (
     TorqueLimits,
     WallConstraint,
 )
-from reactive_dsl.compile.families.support import SupportConstraint, SupportSurface
+from reactive_dsl.compile.families.support import (
+    OverTargetConstraint,
+    SupportConstraint,
+    SupportSurface,
+)
 from reactive_dsl.control.qp import QPSpec, TwoStageQP
 from reactive_dsl.errors import CompileError
 from reactive_dsl.language import defaults
@@ -116,6 +120,8 @@ class TaskController:
     walls: list[WallConstraint] = field(default_factory=list)
     #: The scene's table as a row (:mod:`reactive_dsl.compile.families.support`), or None.
     support: SupportConstraint | None = None
+    #: The plane over the program's target while approaching it (same module), or None.
+    over_target: OverTargetConstraint | None = None
 
 
 def _span_text(program: Any, span: Any) -> str:
@@ -218,25 +224,26 @@ def compile_program(
             )
             walls.append(wall)
     families += walls
-    support = None
+    support = over = None
     if opts.support is not None:
         sup = opts.support
         level = sup.top_z + sup.clearance
-        support = SupportConstraint(
-            f"support z>={level:.3f} [hand]",
-            None,
-            "",
-            False,
-            "(17)-(24), (8i)",
-            axis="z",
-            sign=1.0,
-            value=level,
-            body="tcp",
-            accel_max=accel,
+        # the table, and the plane over the program's target (a scene object the scene knows)
+        plane = dict(
+            axis="z", sign=1.0, value=level, body="tcp", accel_max=accel, top_z=sup.top_z,
             points=tuple(tuple(float(c) for c in o) for o in sup.points),
-            top_z=sup.top_z,
-        )
+        )  # fmt: skip
+        eqs = "(17)-(24), (8i)"
+        support = SupportConstraint(f"support z>={level:.3f} [hand]", None, "", False, eqs, **plane)
         families.append(support)
+        name = getattr(ins.target, "name", None)
+        top = dict(sup.objects).get(name)
+        if top is not None:
+            over = OverTargetConstraint(
+                f"above {name} [hand]", None, "", False, eqs, **plane,
+                target_top=top, target_clearance=sup.target_clearance,
+            )  # fmt: skip
+            families.append(over)
     kv = None
     if ins.keep_visible is not None:
         if robot.camera is None:
@@ -295,4 +302,5 @@ def compile_program(
         keep_visible=kv,
         walls=walls,
         support=support,
+        over_target=over,
     )

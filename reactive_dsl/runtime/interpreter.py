@@ -31,6 +31,9 @@ STALL_S = 1.5  # no progress for this long, away from the goal: the task is infe
 #: `grasp` phases after the pre-grasp pose: the object is too close to the camera to be kept in
 #: view or re-measured; the last estimate is used and `keep_visible` rows are off.
 BLIND_PHASES = ("approach", "close", "lift")
+#: How fast the plane over the target (compile/families/support.py) may rise, m/s: it follows
+#: the target's estimated height; a tracked object lifted faster is followed at this rate.
+TARGET_PLANE_RISE_M_S = 0.05
 # Ruckig plans with 90 % of the task acceleration bound (8h), so the QP keeps some authority to
 # correct the small tracking errors it re-plans from, and with a jerk bound of 100 x the
 # acceleration bound (full acceleration within 10 ms). A jerk bound of 10 x made the
@@ -221,6 +224,13 @@ class Interpreter:
             self._target_valid = self.p[tc.slices["target_valid"]]
         self._have_object = False
         self._gripper = 0.0
+        # the plane over a scene-object target while the hand approaches it from above
+        # (compile/families/support.py): [on, height], written by _place_over_target
+        over = tc.over_target
+        self._over = self.p[tc.slices["over_target"]] if over is not None else None
+        if over is not None:
+            self._hand_pts = np.array(over.points or ((0.0, 0.0, 0.0),), dtype=float)
+        self._goal_low = 0.0  # z of the lowest hand point at the goal, less the TCP's
         # what reset() restores: the target as written and the parameters as built
         self._point_target0 = None if self._point_target is None else self._point_target.copy()
         self._p0 = self.p.copy()
@@ -286,6 +296,8 @@ class Interpreter:
         norm = math.hypot(x0, x1)
         x0, x1 = x0 / norm, x1 / norm
         self.R_goal[:] = ((x0, x1, 0.0), (x1, -x0, 0.0), (0.0, 0.0, -1.0))
+        if self._over is not None:
+            self._goal_low = float(np.min(self._hand_pts @ self.R_goal[2]))
 
     def set_target(self, position: np.ndarray) -> None:
         """Move a point target (``reach [x, y, z]``) while running; the next cycle re-plans.
@@ -537,6 +549,8 @@ class Interpreter:
             # to the object to keep it inside the image, and the last approach is blind
             blind = st.phase in BLIND_PHASES or self._gripper > 0.0  # (held: done)
             self._target_valid[0] = 1.0 if have_target and not blind else 0.0
+        if self._over is not None:
+            self._place_over_target()
         res = self.tc.qp.solve()
         self.last_result = res
         # eq. (1): references one cycle ahead, the feed-forward torque, the task acceleration
@@ -565,6 +579,39 @@ class Interpreter:
         tm[4] = res.t_stage2_ns
         tm[5] = t_end - t_start
         return cmd
+
+    def _place_over_target(self) -> None:
+        """The plane over the target this cycle (the ``over_target`` row's ``[on, height]``).
+
+        On in the phases whose goal is above the target (not the blind descent of a grasp),
+        from the first cycle in which the hand's lowest point is above it: the target's top
+        plus the clearance, but below the hand's lowest point at the goal (a goal the row
+        forbade could not be reached). It rises at most :data:`TARGET_PLANE_RISE_M_S` (a noisy
+        estimate must not jump it into the hand) and falls at once; after the outcome it
+        stays as it was.
+        """
+        row = self.tc.over_target
+        over = self._over
+        phase = self.status.phase
+        if phase == "done":
+            return
+        if phase in BLIND_PHASES or not self._have_object:
+            over[0] = 0.0
+            return
+        clear = row.target_clearance
+        level = min(
+            self._object_pos[2] + row.target_top + clear,
+            self.goal_position[2] + self._goal_low - clear,
+        )
+        if over[0] < 0.5:
+            rot = self.robot.rot[self.i_tcp]
+            low = self.robot.pos[self.i_tcp][2] + float(np.min(self._hand_pts @ rot[2]))
+            if low < level:
+                return
+            over[0] = 1.0
+        else:
+            level = min(level, over[1] + TARGET_PLANE_RISE_M_S * self.Ts)
+        over[1] = level
 
     def _fault(self, code: str, message: str, q, dq) -> Command:
         """Latch fault ``code`` and return the braking command (``runtime/safety.py``)."""

@@ -145,7 +145,9 @@ def support_of(sim: Any, robot: Any, q0: Any = None) -> Any:
     from reactive_dsl.robot.plant import TCP
 
     found = sim.support_surface(robot.frame_source(TCP), q0)
-    return None if found is None else SupportSurface(found.top_z, found.points)
+    if found is None:
+        return None
+    return SupportSurface(found.top_z, found.points, objects=found.objects)
 
 
 def scene_support(choice: Any) -> Any:

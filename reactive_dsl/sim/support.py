@@ -21,11 +21,13 @@ _SIGNS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
 
 
 class SceneSupport(NamedTuple):
-    """The table under the hand: its top (world z, m) and the hand's points in the TCP frame
-    (``(k, 3)`` as tuples, m)."""
+    """The table under the hand: its top (world z, m), the hand's points in the TCP frame
+    (``(k, 3)`` as tuples, m) and the loose objects' tops above their origins (``(name,
+    height)`` pairs, m)."""
 
     top_z: float
     points: tuple[tuple[float, float, float], ...]
+    objects: tuple[tuple[str, float], ...] = ()
 
 
 def frame_pose(mujoco: Any, m: Any, d: Any, name: str) -> tuple[int, np.ndarray, np.ndarray]:
@@ -80,8 +82,28 @@ def surface_top(mujoco: Any, m: Any, d: Any, g: int) -> float | None:
     return float(geom_corners(m, d, g)[:, 2].max())
 
 
+def object_tops(mujoco: Any, m: Any, d: Any, loose: np.ndarray) -> tuple[tuple[str, float], ...]:
+    """``(name, height)`` of every named body with loose collidable geoms on it or below it:
+    the height of their highest point above the body's origin, m (``loose``: per geom, True
+    for bodies that move on their own joints, the objects a task may target)."""
+    out = []
+    for b in range(1, m.nbody):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b)
+        if not name:
+            continue
+        bodies = {int(c) for c in subtree(m, b)}
+        tops = [
+            geom_corners(m, d, g)[:, 2].max()
+            for g in range(m.ngeom)
+            if loose[g] and int(m.geom_bodyid[g]) in bodies and _collidable(m, g)
+        ]
+        if tops:
+            out.append((name, float(max(tops) - d.xpos[b, 2])))
+    return tuple(out)
+
+
 def support_surface(
-    mujoco: Any, m: Any, d: Any, tcp: str, fixed: np.ndarray
+    mujoco: Any, m: Any, d: Any, tcp: str, fixed: np.ndarray, loose: np.ndarray | None = None
 ) -> SceneSupport | None:
     """The table under the hand in the scene's current state (its start pose), or None.
 
@@ -90,10 +112,12 @@ def support_surface(
         tcp: The scene's name of the TCP frame (a site, body or camera).
         fixed: Per geom, True for the fixed scene (the world and bodies welded to it, not the
             arm's base or free objects).
+        loose: Per geom, True for the objects (bodies on their own joints), whose tops
+            :func:`object_tops` reads; None: none.
 
     Returns:
         The highest collidable fixed surface whose top is below the hand's lowest point, with
-        the hand's points; None if the scene has no such surface.
+        the hand's points and the objects' tops; None if the scene has no such surface.
     """
     points, lowest = hand_points(mujoco, m, d, tcp)
     best = None
@@ -106,4 +130,5 @@ def support_surface(
     if best is None:
         return None
     pts = tuple(tuple(float(c) for c in o) for o in np.unique(np.round(points, 6), axis=0))
-    return SceneSupport(top_z=float(best), points=pts)
+    objects = () if loose is None else object_tops(mujoco, m, d, loose)
+    return SceneSupport(top_z=float(best), points=pts, objects=objects)

@@ -428,8 +428,9 @@ class Sim:
 
     def support_surface(self, tcp: str, q0: ArrayLike | None = None) -> Any:
         """The table under the hand at the start pose (``q0``, default the scene's), with the
-        hand's geometry (:class:`~reactive_dsl.sim.support.SceneSupport`); None if the scene
-        has no fixed surface below the hand.
+        hand's geometry and the objects' heights (also as ``object`` for the designated one)
+        (:class:`~reactive_dsl.sim.support.SceneSupport`); None if the scene has no fixed
+        surface below the hand.
 
         Read from a scratch state in the start pose, so the simulation is not touched.
         Geometry is what the scene file says: the error model scales masses, not shapes.
@@ -438,7 +439,14 @@ class Sim:
 
         d = self._mj.MjData(self.model)
         self._to_start(d, q0)
-        return support_surface(self._mj, self.model, d, tcp, self._geom_role == 2)
+        role = self._geom_role
+        found = support_surface(self._mj, self.model, d, tcp, role == 2, role == 3)
+        tops = {} if found is None else dict(found.objects)
+        if self.designated_object in tops:  # a task's `object`
+            found = found._replace(
+                objects=(*found.objects, ("object", tops[self.designated_object]))
+            )
+        return found
 
     def _to_start(self, d: Any, q0: ArrayLike | None) -> None:
         """Put the data ``d`` in the start pose, at rest, kinematics computed: keyframe

@@ -66,6 +66,38 @@ def test_the_highest_collidable_surface_under_the_hand_is_taken(table: str, top:
     assert len(pts) == 8
 
 
+def test_the_objects_tops_are_read_above_their_origins(found) -> None:
+    # the bundled orange's radius, also as the scene's designated `object`
+    assert found.objects == (("orange", pytest.approx(0.04)), ("object", pytest.approx(0.04)))
+    m = mujoco.MjModel.from_xml_string(
+        """<mujoco><worldbody>
+        <geom type="box" size="0.5 0.5 0.05" pos="0 0 -0.05"/>
+        <body name="can" pos="0.2 0 0"><freejoint/>
+          <geom type="cylinder" size="0.03 0.06" pos="0 0 0.06"/></body>
+        <body name="tray" pos="-0.2 0 0.01"><freejoint/>
+          <geom type="box" size="0.1 0.1 0.01"/>
+          <body name="cup" pos="0 0 0.01"><geom type="box" size="0.02 0.02 0.04" pos="0 0 0.04"/>
+          </body></body>
+        <body name="ghost" pos="0 0.2 0.1"><freejoint/>
+          <geom type="sphere" size="0.05" contype="0" conaffinity="0"/></body>
+        <body name="arm" pos="0 0 0.4"><joint type="hinge" axis="0 1 0"/>
+          <geom type="box" size="0.02 0.03 0.04"/><site name="tcp" pos="0 0 -0.05"/>
+        </body></worldbody></mujoco>"""
+    )
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    loose = np.isin(m.geom_bodyid, [m.body(n).id for n in ("can", "tray", "cup", "ghost")])
+    s = support_surface(mujoco, m, d, "tcp", m.geom_bodyid == 0, loose)
+    tops = dict(s.objects)
+    # a can whose origin is its base; a tray carrying a cup (its top counts for the tray); a
+    # geom nothing collides with is no object
+    assert tops == {
+        "can": pytest.approx(0.12),
+        "tray": pytest.approx(0.09),
+        "cup": pytest.approx(0.08),
+    }
+
+
 def test_no_surface_below_the_hand_gives_none() -> None:
     m = mujoco.MjModel.from_xml_string(
         '<mujoco><worldbody><body pos="0 0 0.4"><joint type="hinge"/>'
