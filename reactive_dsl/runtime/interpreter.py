@@ -224,6 +224,7 @@ class Interpreter:
             self._target_valid = self.p[tc.slices["target_valid"]]
         self._have_object = False
         self._gripper = 0.0
+        self._ended_blind = False  # the outcome was decided in a blind phase
         # the plane over a scene-object target while the hand approaches it from above
         # (compile/families/support.py): [on, height], written by _place_over_target
         over = tc.over_target
@@ -265,6 +266,7 @@ class Interpreter:
         self.ddx[:] = 0.0
         self._have_object = False
         self._gripper = 0.0
+        self._ended_blind = False
         if self._point_target is not None:
             self._point_target[:] = self._point_target0
         self.p[:] = self._p0
@@ -344,6 +346,7 @@ class Interpreter:
     def _finish(self, outcome: str, message: str) -> None:
         st = self.status
         st.done, st.outcome, st.message = True, outcome, message
+        self._ended_blind = st.phase in BLIND_PHASES
         st.phase = "done"
 
     def _advance(self, t: float, err: float, speed: float, m: Measurements | None) -> None:
@@ -546,8 +549,9 @@ class Interpreter:
             else:
                 tv[:] = 0.0
             # keep_visible holds until the pre-grasp pose: from there the camera is too close
-            # to the object to keep it inside the image, and the last approach is blind
-            blind = st.phase in BLIND_PHASES or self._gripper > 0.0  # (held: done)
+            # to the object to keep it inside the image, and the last approach is blind; an
+            # outcome decided there (held, or stalled on the way down) stays blind
+            blind = st.phase in BLIND_PHASES or self._gripper > 0.0 or self._ended_blind
             self._target_valid[0] = 1.0 if have_target and not blind else 0.0
         if self._over is not None:
             self._place_over_target()

@@ -5,9 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from reactive_dsl.compile import CompileOptions
 from reactive_dsl.language import parse
 from reactive_dsl.robot import Robot
-from reactive_dsl.runtime.run import RunConfig, run_program
+from reactive_dsl.runtime import Interpreter, Measurements
+from reactive_dsl.runtime.run import RunConfig, run_program, support_of
+from reactive_dsl.sim import Sim
 
 # Starts from which the unconstrained approach (`reach orange`) loses the orange from the
 # eye-in-hand image for 60-400 cycles (found by a seeded search around two tilted poses;
@@ -56,3 +59,32 @@ def test_lost_target_is_reported_not_invented(robot: Robot) -> None:
     # it never moved towards a made-up position
     tcp = res.trace["tcp_true"]
     assert np.linalg.norm(tcp[-1] - tcp[0]) < 0.01
+
+
+def test_an_outcome_decided_in_the_blind_descent_keeps_the_image_rows_off(robot: Robot) -> None:
+    """A grasp whose descent stalls (its target measured 5 cm below the table top, away from
+    the orange, which the table's row keeps the hand from) ends `infeasible` in `approach`:
+    `keep_visible` stays off after the outcome, as it was in the descent, and does not come
+    back on with the target perhaps knocked out of view."""
+    sim = Sim()
+    opts = CompileOptions(support=support_of(sim, robot))
+    ctrl = Interpreter(parse("grasp orange keep_visible"), robot, opts)
+    valid = ctrl.p[ctrl.tc.slices["target_valid"]]
+    m = Measurements(
+        target_valid=True,
+        target_velocity=np.zeros(3),
+        target_position=np.array([0.35, 0.45, -0.05]),
+    )
+    meas = sim.reset()
+    rows, after = [], 0
+    while after < 50 and len(rows) < int(20.0 / ctrl.Ts):
+        m.tau = meas.tau
+        cmd = ctrl.step(meas.q, meas.dq, m, meas.t)
+        rows.append((ctrl.status.phase, float(valid[0])))
+        after += ctrl.status.done
+        meas = sim.step(cmd.q_ref, cmd.dq_ref, cmd.tau_ff, cmd.gripper)
+    assert ctrl.status.outcome == "infeasible", ctrl.status.message
+    phases = [ph for ph, _ in rows]
+    assert phases[phases.index("done") - 1] == "approach"
+    assert all(v == 1.0 for ph, v in rows if ph == "pregrasp")
+    assert all(v == 0.0 for ph, v in rows if ph in ("approach", "done"))
